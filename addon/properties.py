@@ -23,6 +23,15 @@ SAMPLER_ITEMS = (
     ("SOBOL", "Sobol", "Owen-scrambled Sobol (Burley 2020): less noise at equal samples"),
     ("RANDOM", "Random", "Independent random numbers per sample"),
 )
+GLOSSY_SAMPLER_ITEMS = (
+    ("GGX", "GGX", "Glossy BSDF and Principled specular lobes as GGX, as Cycles renders them"),
+    (
+        "FAST_LERP",
+        "Fast Lerp",
+        "Glossy BSDF and Principled specular lobes as the Fast Lerp lobe at the smoothness "
+        "calibrated to their roughness: faster, less exact",
+    ),
+)
 DENOISING_PASS_ITEMS = (
     ("RGB", "None", "Denoise the image alone"),
     ("RGB_ALBEDO", "Albedo", "Denoise with the albedo of the first surface"),
@@ -222,6 +231,12 @@ class FastLerpRenderSettings(bpy.types.PropertyGroup):
         description="The random numbers of the samples",
         items=SAMPLER_ITEMS,
         default="SOBOL",
+    )
+    glossy_sampler: EnumProperty(
+        name="Glossy Sampler",
+        description="How Glossy BSDF and Principled BSDF specular lobes are sampled",
+        items=GLOSSY_SAMPLER_ITEMS,
+        default="GGX",
     )
     # Light paths
     mode: EnumProperty(

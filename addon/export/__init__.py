@@ -50,9 +50,10 @@ class _MaterialTable:
     """Kernel material indices, each Blender material exported once, on first use,
     with the UV maps its textures read (None: the active one)."""
 
-    def __init__(self, scene, warnings: Warnings):
+    def __init__(self, scene, warnings: Warnings, glossy_sampler: str = "GGX"):
         self._scene = scene
         self._warnings = warnings
+        self._glossy_sampler = glossy_sampler
         self._index: dict[int, int] = {}
         self.textures = TextureTable(scene, warnings)
         self.uv_maps: dict[int, set] = {}
@@ -64,7 +65,9 @@ class _MaterialTable:
             if material is None:
                 description = dict(DEFAULT_SURFACE)
             else:
-                description = describe_material(material, obj_name, self._warnings, self.textures)
+                description = describe_material(
+                    material, obj_name, self._warnings, self.textures, self._glossy_sampler
+                )
             uv_maps = _pop_uv_maps(description)
             found = self._scene.add_material(description)
             self._index[key] = found
@@ -109,7 +112,8 @@ def export_scene(depsgraph, viewport=None) -> Exported:
     else:
         scene.camera, scene.film = describe_viewport(*viewport)
     world = getattr(depsgraph.view_layer_eval, "world_override", None)
-    materials = _MaterialTable(scene, warnings)
+    props = getattr(blender_scene, "fast_lerp", None)
+    materials = _MaterialTable(scene, warnings, getattr(props, "glossy_sampler", "GGX"))
     scene.world = describe_world(world or blender_scene.world, warnings, materials.textures)
 
     local_cache: dict[int, LocalMesh | None] = {}

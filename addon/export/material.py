@@ -5,27 +5,38 @@ Mapping (README, "Materials"):
 - Diffuse BSDF: ``diffuse`` (the paper's s = 0); a Roughness above 0 (Oren-Nayar)
   is rendered Lambertian, with a warning.
 - Glossy BSDF: ``ggx`` with its Color and Roughness (Blender's GGX, no Fresnel);
-  Multiscatter GGX at a roughness above 0, Beckmann, Ashikhmin-Shirley and
-  anisotropy are rendered as isotropic single-scatter GGX, with a warning.
+  Multiscatter GGX is ``ggx`` with Cycles' energy compensation (``multiscatter``);
+  Beckmann, Ashikhmin-Shirley and anisotropy are rendered as isotropic GGX, with a
+  warning.
 - Emission: ``emission`` with its Color and Strength.
-- Principled BSDF: Metallic 1 is ``ggx`` (Base Color, Roughness), Metallic 0 is
-  ``diffuse`` (Base Color): the dielectric specular layer is not rendered.
-  Metallic between 0 and 1, or from a texture, is a ``mix`` of the two.
-  Emission Color x Strength is added as the material's emission.
-  Transmission, Coat, Sheen, Subsurface and Alpha below 1 are not rendered,
-  with a warning.
+- Principled BSDF: its layers as Cycles 4.x builds them: Metallic 0 is
+  ``dielectric`` (the specular layer of IOR, Specular IOR Level, Specular Tint and
+  Roughness over the diffuse Base Color, weighted as closure_layering_weight),
+  Metallic 1 is ``metal`` (F82-Tint Fresnel of Base Color and Specular Tint),
+  Metallic between 0 and 1, or from a texture, a ``mix`` of the two (Cycles' split by
+  Metallic, sampled as a Mix Shader). The distribution (Multiscatter GGX or GGX)
+  carries over. Emission Color x Strength is added as the material's emission.
+  Transmission, Coat, Sheen, Subsurface, Diffuse Roughness, Anisotropy, Thin Film
+  and Alpha below 1 are not rendered, with a warning.
+- The scene's Glossy Sampler (``scene.fast_lerp.glossy_sampler``): GGX renders the
+  above exactly; Fast Lerp renders the Glossy BSDF as ``lerp`` and Principled's
+  specular lobes as the Fast Lerp lobe, at the smoothness whose calibrated roughness
+  (calibration.proxy_roughness) is the input's (``smoothness_for_roughness``), the
+  trade of speed for accuracy for scenes made without the Fast Lerp node; a textured
+  Roughness keeps GGX, with a warning.
 - Mix Shader and Add Shader of any of these, nested: ``mix`` (Fac constant or
   an image texture) and ``add``; an unlinked shader socket is black.
 - No surface shader linked: black, as Cycles.
 - Anything else: a warning naming object, material and node, and the fallback
   ``diffuse`` of the node's Color (or Base Color) input, else grey 0.8.
 Image textures (texture.py) are read on Fast Lerp Color and Smoothness,
-Diffuse and Glossy Color and Roughness, and Principled Base Color and
-Roughness; a tangent-space Normal Map node of an Image Texture on their Normal
+Diffuse and Glossy Color and Roughness, and Principled Base Color, Roughness and
+Metallic; a tangent-space Normal Map node of an Image Texture on their Normal
 input (Strength constant). Bump and other normal sources are warned about. Inputs linked to other nodes render with the input's own value, with
 a warning; RGB and Value nodes are read as constants.
 """
 
+from .. import calibration
 from .diagnostics import Warnings, where
 from .sockets import linked_node, rgb, socket_value, uses_nodes
 from .texture import texture_input
@@ -41,7 +52,30 @@ PRINCIPLED_IGNORED = (
     ("Coat Weight", 0.0),
     ("Sheen Weight", 0.0),
     ("Subsurface Weight", 0.0),
+    ("Diffuse Roughness", 0.0),
+    ("Anisotropic", 0.0),
+    ("Thin Film Thickness", 0.0),
 )
+GLOSSY_SAMPLERS = ("GGX", "FAST_LERP")  # properties.py GLOSSY_SAMPLER_ITEMS
+
+
+def _smoothness_grid(n: int = 1001):
+    """(roughness, s) of calibration.proxy_roughness on an s grid, for the inverse."""
+    grid = [i / (n - 1) for i in range(n)]
+    return [calibration.proxy_roughness(s) for s in grid], grid
+
+
+def smoothness_for_roughness(roughness: float) -> float:
+    """The Fast Lerp smoothness whose calibrated proxy roughness is ``roughness``: the
+    largest s whose proxy_roughness is at least it (the proxy's roughness falls with s
+    above the first knots), so a mirror maps to s = 1 and roughness 1 to s = 0."""
+    rough, grid = _smoothness_grid()
+    r = min(max(float(roughness), 0.0), 1.0)
+    best = 0.0
+    for s, pr in zip(grid, rough, strict=True):
+        if pr >= r:
+            best = s
+    return best
 
 
 def active_output(node_tree, idname: str = "ShaderNodeOutputMaterial"):
@@ -56,10 +90,13 @@ def active_output(node_tree, idname: str = "ShaderNodeOutputMaterial"):
     return None
 
 
-def describe_material(material, obj_name: str, warnings: Warnings, textures=None) -> dict:
+def describe_material(
+    material, obj_name: str, warnings: Warnings, textures=None, glossy_sampler: str = "GGX"
+) -> dict:
     """The kernel material for a Blender material (None: Cycles' default surface);
     ``textures`` (texture.TextureTable) loads the images it uses, or None to read
-    every input as a constant. Texture inputs carry the "uv_map" they read."""
+    every input as a constant. Texture inputs carry the "uv_map" they read.
+    ``glossy_sampler`` is the scene's Glossy Sampler (GLOSSY_SAMPLERS)."""
     if material is None:
         return dict(DEFAULT_SURFACE)
     context = {"obj_name": obj_name, "material_name": material.name}
@@ -77,7 +114,8 @@ def describe_material(material, obj_name: str, warnings: Warnings, textures=None
     if feeder is None:
         return {"type": "diffuse", "color": [0.0, 0.0, 0.0], "name": name}
     node = feeder[0]
-    out = describe_shader_node(node, warnings, dict(context, textures=textures))
+    context.update(textures=textures, glossy_sampler=glossy_sampler)
+    out = describe_shader_node(node, warnings, context)
     out["name"] = name
     return out
 
@@ -86,7 +124,9 @@ def describe_shader_node(node, warnings: Warnings, context: dict) -> dict:
     """The kernel material of one shader node, or the fallback with a warning."""
     idname = node.bl_idname
     textures = context.get("textures")
-    context = {k: v for k, v in context.items() if k != "textures"}
+    lerp = context.get("glossy_sampler", "GGX") == "FAST_LERP"
+    inner = context
+    context = {k: v for k, v in context.items() if k not in ("textures", "glossy_sampler")}
     here = where(**context, node_name=node.name)
 
     def value(input_name):
@@ -113,7 +153,7 @@ def describe_shader_node(node, warnings: Warnings, context: dict) -> dict:
         out = {"type": "diffuse", "color": textured("Color", rgb)}
         return _with_normal_map(out, node, warnings, context, textures)
     if idname in GLOSSY_IDNAMES:
-        out = _glossy(node, value, textured, here, warnings)
+        out = _glossy(node, value, textured, here, warnings, lerp)
         return _with_normal_map(out, node, warnings, context, textures)
     if idname == "ShaderNodeEmission":
         return {
@@ -122,9 +162,9 @@ def describe_shader_node(node, warnings: Warnings, context: dict) -> dict:
             "strength": max(value("Strength"), 0.0),
         }
     if idname in ("ShaderNodeMixShader", "ShaderNodeAddShader"):
-        return _mix(node, textured, here, warnings, dict(context, textures=textures))
+        return _mix(node, textured, here, warnings, inner)
     if idname == "ShaderNodeBsdfPrincipled":
-        out = _principled(node, value, textured, here, warnings)
+        out = _principled(node, value, textured, here, warnings, lerp)
         return _with_normal_map(out, node, warnings, context, textures)
     return _fallback(node, value, here, warnings)
 
@@ -201,24 +241,38 @@ def _unit(x) -> float:
     return min(max(x, 0.0), 1.0)
 
 
-def _glossy(node, value, textured, here: str, warnings: Warnings) -> dict:
+def _lerp_smoothness(roughness, here: str, warnings: Warnings):
+    """The Fast Lerp s standing for a constant roughness; None (GGX) for a texture."""
+    if isinstance(roughness, dict):
+        warnings.add(f"{here}: a textured Roughness is rendered with GGX under the Fast Lerp "
+                     f"glossy sampler")  # fmt: skip
+        return None
+    return smoothness_for_roughness(roughness)
+
+
+def _glossy(node, value, textured, here: str, warnings: Warnings, lerp: bool) -> dict:
     roughness = textured("Roughness", _unit)
     distribution = getattr(node, "distribution", "GGX")
-    if distribution == "MULTI_GGX" and (isinstance(roughness, dict) or roughness > 0.0):
-        warnings.add(
-            f"{here}: Multiscatter GGX is rendered as single-scatter GGX "
-            f"(darker at high roughness; use the Fast Lerp node for energy-conserving gloss)"
-        )
-    elif distribution not in ("GGX", "MULTI_GGX"):
+    if distribution not in ("GGX", "MULTI_GGX"):
         warnings.add(f"{here}: the {distribution} distribution is rendered as GGX")
     if "Anisotropy" in node.inputs and value("Anisotropy") != 0.0:
         warnings.add(f"{here}: Anisotropy is not rendered (isotropic GGX)")
-    return {"type": "ggx", "color": textured("Color", rgb), "roughness": roughness}
+    color = textured("Color", rgb)
+    s = _lerp_smoothness(roughness, here, warnings) if lerp else None
+    if s is not None:
+        return {"type": "lerp", "color": color, "smoothness": s}
+    return {
+        "type": "ggx",
+        "color": color,
+        "roughness": roughness,
+        "multiscatter": distribution == "MULTI_GGX",
+    }
 
 
-def _principled(node, value, textured, here: str, warnings: Warnings) -> dict:
+def _principled(node, value, textured, here: str, warnings: Warnings, lerp: bool) -> dict:
     metallic = textured("Metallic", _unit)
     color = textured("Base Color", rgb)
+    roughness = textured("Roughness", _unit)
     for input_name, off in PRINCIPLED_IGNORED:
         if input_name in node.inputs and value(input_name) != off:
             warnings.add(f"{here}: {input_name} is not rendered")
@@ -228,15 +282,30 @@ def _principled(node, value, textured, here: str, warnings: Warnings) -> dict:
         emission = [c * strength for c in rgb(value("Emission Color"))]
     if "Alpha" in node.inputs and value("Alpha") < 1.0:
         warnings.add(f"{here}: Alpha below 1 is not rendered (opaque)")
-    # Metallic mixes the metal (GGX of the base colour) over the dielectric base.
-    metal = {"type": "ggx", "color": color, "roughness": textured("Roughness", _unit)}
-    base = {"type": "diffuse", "color": color}
+    distribution = getattr(node, "distribution", "MULTI_GGX")
+    layer = {
+        "color": color,
+        "roughness": roughness,
+        "specular_tint": rgb(value("Specular Tint")),
+        "multiscatter": distribution == "MULTI_GGX",
+    }
+    if lerp:
+        s = _lerp_smoothness(roughness, here, warnings)
+        if s is not None:
+            layer["smoothness"] = s
+    metal = dict(layer, type="metal")
+    dielectric = dict(
+        layer,
+        type="dielectric",
+        ior=max(float(value("IOR")), 1e-5),
+        specular_ior_level=max(float(value("Specular IOR Level")), 0.0),
+    )
     if metallic == 1.0:
         out = metal
     elif metallic == 0.0:
-        out = base
+        out = dielectric
     else:
-        out = {"type": "mix", "factor": metallic, "a": base, "b": metal}
+        out = {"type": "mix", "factor": metallic, "a": dielectric, "b": metal}
     if max(emission) > 0.0:
         out["emission"] = emission
     return out

@@ -206,7 +206,7 @@ def test_principled_base_color_and_metal_roughness_read_their_textures(fresh, ex
     fresh.add_mesh_object("Plane", "plane", mat, smooth=False)
     out = export.export_scene(bpy.context.evaluated_depsgraph_get())
     m = out.scene.materials[0]
-    assert m["type"] == "ggx"
+    assert m["type"] == "metal"
     assert m["roughness"]["channel"] == "g" and m["color"]["channel"] == "rgb"
     assert m["roughness"]["texture"] == m["color"]["texture"] == 0
     assert len(out.scene.textures) == 1
@@ -317,6 +317,6 @@ def test_principled_metallic_between_0_and_1_or_textured_is_a_mix(fresh, extensi
     out = export.export_scene(bpy.context.evaluated_depsgraph_get())
     m = {m["name"]: m for m in out.scene.materials}
     assert m["Partial"]["type"] == "mix" and m["Partial"]["factor"] == pytest.approx(0.3)
-    assert (m["Partial"]["a"]["type"], m["Partial"]["b"]["type"]) == ("diffuse", "ggx")
+    assert (m["Partial"]["a"]["type"], m["Partial"]["b"]["type"]) == ("dielectric", "metal")
     assert m["Mapped"]["type"] == "mix" and m["Mapped"]["factor"]["channel"] == "b"
     assert not [w for w in out.warnings if "Metallic" in w], out.warnings

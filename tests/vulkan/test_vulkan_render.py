@@ -387,3 +387,26 @@ def test_an_environment_map_renders_on_vulkan_as_on_the_cpu(vk_backend):
     scene.set_world([0, 0, 0], 1.5, texture=tex, rotation=0.7)
     cpu = _assert_backends_agree(fk.prepare(scene), vk_backend, 1024, 2, "the environment map")
     assert cpu.combined[..., :3].mean() > 1e-3
+
+
+def test_principled_layers_and_multiscatter_ggx_render_on_vulkan_as_on_the_cpu(vk_backend):
+    # The sphere a Mix by Metallic of Principled's dielectric layer and an F82-Tint metal,
+    # mixed with a Multiscatter Glossy and a dielectric whose specular lobe is Fast Lerp's:
+    # every branch of principled.h and its tables on both backends.
+    principled = {
+        "type": "mix",
+        "factor": 0.4,
+        "a": {"type": "dielectric", "color": [0.7, 0.3, 0.1], "roughness": 0.3, "ior": 1.6,
+              "specular_ior_level": 0.7, "specular_tint": [1.0, 0.8, 0.6]},
+        "b": {"type": "metal", "color": [0.9, 0.6, 0.5], "roughness": 0.5,
+              "specular_tint": [0.8, 0.9, 1.0]},
+    }  # fmt: skip
+    others = {
+        "type": "mix",
+        "factor": 0.5,
+        "a": {"type": "ggx", "color": [0.8, 0.8, 0.9], "roughness": 0.7, "multiscatter": True},
+        "b": {"type": "dielectric", "color": [0.2, 0.5, 0.3], "roughness": 0.4, "smoothness": 0.6},
+    }
+    scene = lit_sphere_scene({"type": "mix", "factor": 0.5, "a": principled, "b": others}, "area")
+    cpu = _assert_backends_agree(fk.prepare(scene), vk_backend, 1024, 3, "the Principled layers")
+    assert cpu.combined[..., :3].mean() > 1e-3

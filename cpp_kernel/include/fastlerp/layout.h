@@ -146,7 +146,10 @@ FL_DECLARE_STRUCT(TriUVs, FL_TRI_UVS_FIELDS)
  * is used) or the TextureRef whose value replaces it at a shading point;
  * normal_tex is a tangent-space normal map (Blender's Normal Map node) of
  * strength normal_strength, or FL_NO_TEXTURE. A MIX or ADD material combines
- * the materials child_a and child_b (materials.h). */
+ * the materials child_a and child_b (materials.h). DIELECTRIC and METAL (the
+ * Principled BSDF's layers) read tint (f0 = F0 * specular tint, or the F82 tint),
+ * ior (eta), flags (FL_MATERIAL_FLAG_*) and smoothness (the Fast Lerp s of the
+ * specular lobe); GGX reads flags. */
 #define FL_MATERIAL_FIELDS(X, S) \
   X(S, vec3, color)              \
   X(S, uint, type)               \
@@ -159,7 +162,13 @@ FL_DECLARE_STRUCT(TriUVs, FL_TRI_UVS_FIELDS)
   X(S, uint, child_a)            \
   X(S, uint, child_b)            \
   X(S, uint, reserved0)          \
-  X(S, uint, reserved1)
+  X(S, uint, reserved1)          \
+  X(S, vec3, tint)               \
+  X(S, float, ior)               \
+  X(S, uint, flags)              \
+  X(S, float, smoothness)        \
+  X(S, uint, reserved2)          \
+  X(S, uint, reserved3)
 FL_DECLARE_STRUCT(Material, FL_MATERIAL_FIELDS)
 
 /* An image texture input (textures.h): the Mapping node's first two rows

@@ -25,20 +25,85 @@ from .layout import dtype
 @dataclass(frozen=True)
 class Kind:
     """A material kind: its parameters (key: (default, lo, hi)), packing and
-    whether its colour and its parameter may be textures."""
+    whether its colour and its parameter may be textures; ``constants`` are
+    parameters that are never textures (key: a check of the value or of the
+    default when the key is missing), ``fields`` packs them into the struct."""
 
     params: dict = field(default_factory=dict)
     param: Callable[[dict], float] = lambda m: 0.0  # the struct's param
     emission: Callable[[dict], list] | None = None  # replaces the "emission" key
     textured: bool = True  # color and the param may be texture inputs
     children: bool = False  # a node over the materials "a" and "b" (no colour)
+    constants: dict = field(default_factory=dict)
+    fields: Callable[[dict], dict] = lambda m: {}  # Material struct fields of the constants
+
+
+FLAG_MULTISCATTER, FLAG_LERP = 1, 2  # materials.h FL_MATERIAL_FLAG_*
+
+
+def _flag(where, value) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{where} must be true or false, got {value!r}")
+    return bool(value)
+
+
+def _smoothness_or_none(where, value):
+    """None: the specular lobe is GGX; a number in [0, 1]: the Fast Lerp lobe at that s."""
+    return None if value is None else number(where, value, 0.0, 1.0)
+
+
+def _specular_fields(m: dict) -> dict:
+    """flags and smoothness of a kind with a specular lobe (ggx, dielectric, metal)."""
+    flags = FLAG_MULTISCATTER if m.get("multiscatter") else 0
+    s = m.get("smoothness")
+    if s is not None:
+        flags |= FLAG_LERP
+    return {"flags": flags, "smoothness": 0.0 if s is None else s}
+
+
+def principled_eta_f0(ior: float, level: float) -> tuple[float, float]:
+    """(eta, F0) of Principled's specular layer from IOR and Specular IOR Level, as
+    Cycles' svm_node_closure_bsdf: F0 scaled by 2 level, eta refitted to it."""
+    f32 = np.float32
+    ior = max(f32(ior), f32(1e-5))
+    eta, f0 = ior, f32(((ior - 1) / (ior + 1)) ** 2)
+    if level != 0.5:
+        f0 = f32(f0 * f32(2.0 * level))
+        r = np.sqrt(np.clip(f0, f32(0.0), f32(0.99)))
+        eta = f32((1 + r) / (1 - r))
+        if ior < 1:
+            eta = f32(1) / eta
+    return float(eta), float(f0)
+
+
+def _dielectric_fields(m: dict) -> dict:
+    eta, f0 = principled_eta_f0(m["ior"], m["specular_ior_level"])
+    tint = [min(max(f0 * t, 0.0), 1.0) for t in m["specular_tint"]]
+    return {"tint": tint, "ior": eta, **_specular_fields(m)}
+
+
+def _metal_fields(m: dict) -> dict:
+    return {"tint": [min(t, 1.0) for t in m["specular_tint"]], **_specular_fields(m)}
+
+
+_SPECULAR_CONSTANTS = {
+    "multiscatter": lambda where, v=True: _flag(where, v),
+    "smoothness": lambda where, v=None: _smoothness_or_none(where, v),
+    "specular_tint": lambda where, v=(1.0, 1.0, 1.0): rgb(where, v),
+}
 
 
 KINDS = {
     "diffuse": Kind(),
     "lerp": Kind({"smoothness": (0.5, 0.0, 1.0)}, param=lambda m: m["smoothness"]),
-    # the kernel squares it: alpha = roughness^2, as Blender's Glossy BSDF
-    "ggx": Kind({"roughness": (0.5, 0.0, 1.0)}, param=lambda m: m["roughness"]),
+    # the kernel squares it: alpha = roughness^2, as Blender's Glossy BSDF; multiscatter:
+    # Cycles' Multiscatter GGX energy compensation (materials.h FL_MATERIAL_FLAG_MULTISCATTER)
+    "ggx": Kind(
+        {"roughness": (0.5, 0.0, 1.0)},
+        param=lambda m: m["roughness"],
+        constants={"multiscatter": lambda where, v=False: _flag(where, v)},
+        fields=_specular_fields,
+    ),
     "emission": Kind(
         {"strength": (1.0, 0.0, math.inf)},
         emission=lambda m: [c * m["strength"] for c in m["color"]],
@@ -47,6 +112,25 @@ KINDS = {
     # Mix Shader: (1 - factor) a + factor b; Add Shader: a + b (materials.h)
     "mix": Kind({"factor": (0.5, 0.0, 1.0)}, param=lambda m: m["factor"], children=True),
     "add": Kind(children=True),
+    # The Principled BSDF's layers (principled.h): its specular layer (IOR, Specular IOR
+    # Level, Specular Tint) over the diffuse base colour, and its metal (F82-Tint Fresnel,
+    # the colour as F0); a mix of the two by Metallic is Principled's metallic split.
+    "dielectric": Kind(
+        {"roughness": (0.5, 0.0, 1.0)},
+        param=lambda m: m["roughness"],
+        constants={
+            "ior": lambda where, v=1.5: number(where, v, 1e-5, 1e6),
+            "specular_ior_level": lambda where, v=0.5: number(where, v, 0.0, 1e6),
+            **_SPECULAR_CONSTANTS,
+        },
+        fields=_dielectric_fields,
+    ),
+    "metal": Kind(
+        {"roughness": (0.5, 0.0, 1.0)},
+        param=lambda m: m["roughness"],
+        constants=_SPECULAR_CONSTANTS,
+        fields=_metal_fields,
+    ),
 }
 MAX_DEPTH = 32  # materials.h FL_MATERIAL_MAX_DEPTH
 MATERIAL_TYPES = tuple(KINDS)
@@ -107,6 +191,8 @@ def check_material(where: str, m: dict, depth: int = 0) -> dict:
         here = f"{where}.{key}"
         check = functools.partial(number, here, lo=lo, hi=hi)
         out[key] = _input(here, m.get(key, default), row, check, "rgb")
+    for key, check in row.constants.items():
+        out[key] = check(f"{where}.{key}", m[key]) if key in m else check(f"{where}.{key}")
     if row.children:
         if depth >= MAX_DEPTH:
             raise ValueError(f"{where}: shader mixes nest deeper than {MAX_DEPTH}")
@@ -203,6 +289,8 @@ def pack_materials(materials: list[dict]) -> tuple[np.ndarray, np.ndarray]:
                 row["param_tex"] = texture(m[key])
             else:
                 row["param"] = kind.param(m)
+        for name, value in kind.fields(m).items():
+            row[name] = value
         if kind.children:
             a, b = new_row(), new_row()
             row["child_a"], row["child_b"] = a, b

@@ -20,7 +20,15 @@ A scene holds:
     ``{"type": "diffuse", "color": rgb}``
     ``{"type": "lerp", "color": rgb, "smoothness": s}`` the paper's sampler
     ``{"type": "ggx", "color": rgb, "roughness": r}`` Blender's Glossy BSDF
-    (alpha = r^2, no Fresnel)
+    (alpha = r^2, no Fresnel); ``"multiscatter": True`` its Multiscatter GGX
+    (Cycles' energy compensation; default False: single scattering)
+    ``{"type": "dielectric", "color": base, "roughness": r, "ior": 1.5,
+    "specular_ior_level": 0.5, "specular_tint": rgb, "multiscatter": True}`` the
+    Principled BSDF at Metallic 0: its specular layer over the diffuse base colour,
+    and ``{"type": "metal", "color": base, "roughness": r, "specular_tint": rgb,
+    "multiscatter": True}`` at Metallic 1 (F82-Tint); a ``mix`` of the two by
+    Metallic is Principled's metallic split. ``"smoothness": s`` renders their
+    specular lobe with the Fast Lerp lobe at s instead of GGX.
     ``{"type": "emission", "color": rgb, "strength": k}`` emitted radiance
     colour * k in W / (m^2 sr), as Cycles' Emission shader on a mesh
     (two-sided); it does not reflect.
