@@ -63,8 +63,11 @@ def glossy_material(roughness: float):
     return mat
 
 
-def sphere_scene(fresh, mat):
+def sphere_scene(fresh, make_material):
+    """The test scene with the sphere's material from ``make_material()`` (made after the
+    factory reset of empty_scene)."""
     scene = fresh.empty_scene(SIZE, SIZE)
+    mat = make_material()
     floor = fresh.material("Floor", "diffuse", (0.25, 0.25, 0.25))
     fresh.add_mesh_object("Floor", "plane", floor, smooth=False, size=12.0)
     fresh.add_mesh_object("Ball", "uv_sphere", mat, location=(0.0, 0.0, 1.0), radius=1.0,
@@ -85,13 +88,13 @@ def _compare(fresh, scene, label):
 
 @pytest.mark.parametrize("case", PRINCIPLED_CASES)
 def test_principled_layers_match_cycles(fresh, case):
-    scene = sphere_scene(fresh, principled_material(PRINCIPLED_CASES[case]))
+    scene = sphere_scene(fresh, lambda: principled_material(PRINCIPLED_CASES[case]))
     _compare(fresh, scene, f"Principled {case}")
 
 
 @pytest.mark.parametrize("roughness", [0.35, 0.8])
 def test_multiscatter_glossy_matches_cycles(fresh, roughness):
-    scene = sphere_scene(fresh, glossy_material(roughness))
+    scene = sphere_scene(fresh, lambda: glossy_material(roughness))
     _compare(fresh, scene, f"Multiscatter GGX at roughness {roughness}")
 
 
@@ -99,7 +102,7 @@ def test_principled_renders_without_warnings_and_names_what_it_drops(fresh):
     from helpers import extension_module
 
     export = extension_module("export")
-    scene = sphere_scene(fresh, principled_material({"IOR": 1.5, "Roughness": 0.3}))
+    scene = sphere_scene(fresh, lambda: principled_material({"IOR": 1.5, "Roughness": 0.3}))
     exported = export.export_scene(bpy.context.evaluated_depsgraph_get())
     assert exported.warnings == []
     kinds = {m["type"] for m in exported.scene.materials}
@@ -117,7 +120,7 @@ def test_the_fast_lerp_glossy_sampler_renders_principled_with_the_lerp_lobe(fres
     from helpers import extension_module
 
     export = extension_module("export")
-    scene = sphere_scene(fresh, principled_material({"IOR": 1.5, "Roughness": 0.3}))
+    scene = sphere_scene(fresh, lambda: principled_material({"IOR": 1.5, "Roughness": 0.3}))
     scene.fast_lerp.glossy_sampler = "FAST_LERP"
     exported = export.export_scene(bpy.context.evaluated_depsgraph_get())
     ball = next(m for m in exported.scene.materials if m["type"] == "dielectric")
