@@ -213,7 +213,8 @@ def test_principled_mapping(fresh, export):
     fresh.add_mesh_object("B", "cube", plastic, location=(3, 0, 0))
     out = exported(export)
     materials = {m["name"]: m for m in out.scene.materials}
-    assert materials["Metal"]["type"] == "ggx"
+    assert materials["Metal"]["type"] == "metal" and materials["Metal"]["multiscatter"]
     assert materials["Metal"]["roughness"] == pytest.approx(0.3)
-    assert materials["Plastic"]["type"] == "diffuse"
+    assert materials["Plastic"]["type"] == "dielectric"
+    assert materials["Plastic"]["ior"] == pytest.approx(1.5)  # Blender 4.x+'s default
     assert [w for w in out.warnings if "Coat Weight" in w]
