@@ -13,13 +13,20 @@ from fastlerp_kernel import vulkan
 def vk_backend() -> str:
     """'vulkan:N' of the device the tests use; fails the test when there is none."""
     try:
-        return fk.select_backend("vulkan")
+        chosen = fk.select_backend("vulkan")
     except vulkan.VulkanUnavailableError as exc:
         pytest.fail(
             f"the Vulkan tests need a Vulkan device (make test installs mesa-vulkan-drivers "
             f"for lavapipe): {exc}",
             pytrace=False,
         )
+    # lavapipe compiles the path tracer at its first dispatch (27-34 s measured on the
+    # loaded 2-core VM): once here, so that no test's 30 s dispatch watchdog counts it.
+    from fastlerp_kernel.procedural import closed_furnace
+
+    fk.render(closed_furnace({"type": "diffuse"}), samples=1, max_bounces=1, backend=chosen,
+              timeout_s=600.0)  # fmt: skip
+    return chosen
 
 
 @pytest.fixture(scope="session", params=["cpu", "vulkan"])

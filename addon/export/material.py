@@ -30,8 +30,9 @@ Mapping (README, "Materials"):
 - Anything else: a warning naming object, material and node, and the fallback
   ``diffuse`` of the node's Color (or Base Color) input, else grey 0.8.
 Image textures (texture.py) are read on Fast Lerp Color and Smoothness,
-Diffuse and Glossy Color and Roughness, and Principled Base Color, Roughness and
-Metallic; a tangent-space Normal Map node of an Image Texture on their Normal
+Diffuse and Glossy Color and Roughness, Principled Base Color, Roughness and
+Metallic, and the Emission Color of a Principled BSDF or Emission node that is not
+inside a Mix or Add Shader (``emission_color``); a tangent-space Normal Map node of an Image Texture on their Normal
 input (Strength constant). Bump and other normal sources are warned about. Inputs linked to other nodes render with the input's own value, with
 a warning; RGB and Value nodes are read as constants.
 """
@@ -125,8 +126,11 @@ def describe_shader_node(node, warnings: Warnings, context: dict) -> dict:
     idname = node.bl_idname
     textures = context.get("textures")
     lerp = context.get("glossy_sampler", "GGX") == "FAST_LERP"
+    nested = context.get("nested", False)  # inside a Mix or Add Shader
     inner = context
-    context = {k: v for k, v in context.items() if k not in ("textures", "glossy_sampler")}
+    context = {
+        k: v for k, v in context.items() if k not in ("textures", "glossy_sampler", "nested")
+    }
     here = where(**context, node_name=node.name)
 
     def value(input_name):
@@ -156,15 +160,15 @@ def describe_shader_node(node, warnings: Warnings, context: dict) -> dict:
         out = _glossy(node, value, textured, here, warnings, lerp)
         return _with_normal_map(out, node, warnings, context, textures)
     if idname == "ShaderNodeEmission":
-        return {
-            "type": "emission",
-            "color": rgb(value("Color")),
-            "strength": max(value("Strength"), 0.0),
-        }
+        color = rgb(value("Color")) if nested else textured("Color", rgb)
+        out = {"type": "emission", "color": color, "strength": max(value("Strength"), 0.0)}
+        if isinstance(color, dict):  # the image's colour times the strength
+            out.update(color=[1.0, 1.0, 1.0], emission_color=color)
+        return out
     if idname in ("ShaderNodeMixShader", "ShaderNodeAddShader"):
-        return _mix(node, textured, here, warnings, inner)
+        return _mix(node, textured, here, warnings, dict(inner, nested=True))
     if idname == "ShaderNodeBsdfPrincipled":
-        out = _principled(node, value, textured, here, warnings, lerp)
+        out = _principled(node, value, textured, here, warnings, lerp, nested)
         return _with_normal_map(out, node, warnings, context, textures)
     return _fallback(node, value, here, warnings)
 
@@ -269,17 +273,23 @@ def _glossy(node, value, textured, here: str, warnings: Warnings, lerp: bool) ->
     }
 
 
-def _principled(node, value, textured, here: str, warnings: Warnings, lerp: bool) -> dict:
+def _principled(
+    node, value, textured, here: str, warnings: Warnings, lerp: bool, nested: bool
+) -> dict:
     metallic = textured("Metallic", _unit)
     color = textured("Base Color", rgb)
     roughness = textured("Roughness", _unit)
     for input_name, off in PRINCIPLED_IGNORED:
         if input_name in node.inputs and value(input_name) != off:
             warnings.add(f"{here}: {input_name} is not rendered")
-    emission = [0.0, 0.0, 0.0]
+    emission, emission_color = [0.0, 0.0, 0.0], None
     if "Emission Strength" in node.inputs and value("Emission Strength") > 0.0:
         strength = value("Emission Strength")
-        emission = [c * strength for c in rgb(value("Emission Color"))]
+        color = rgb(value("Emission Color")) if nested else textured("Emission Color", rgb)
+        if isinstance(color, dict):  # the image's colour times the strength
+            emission, emission_color = [strength] * 3, color
+        else:
+            emission = [c * strength for c in color]
     if "Alpha" in node.inputs and value("Alpha") < 1.0:
         warnings.add(f"{here}: Alpha below 1 is not rendered (opaque)")
     distribution = getattr(node, "distribution", "MULTI_GGX")
@@ -308,6 +318,8 @@ def _principled(node, value, textured, here: str, warnings: Warnings, lerp: bool
         out = {"type": "mix", "factor": metallic, "a": dielectric, "b": metal}
     if max(emission) > 0.0:
         out["emission"] = emission
+        if emission_color is not None:
+            out["emission_color"] = emission_color
     return out
 
 

@@ -112,7 +112,7 @@ void pack_lights(const std::vector<Light> &given, PreparedScene &s) {
       if (l.type == FL_LIGHT_ENV) {
         uint64_t w = uint64_t(l.u.x), h = uint64_t(l.u.y);
         if (l.index >= s.texture_images.size() || w == 0 || h == 0 ||
-            (h + 1) + h * (w + 1) + w * h > s.texels.size())
+            FL_GGX_TABLES_WORDS + (h + 1) + h * (w + 1) + w * h > s.texels.size())
           throw std::invalid_argument("the environment light's image or table is out of range");
       }
       if (light_is_infinite(l) != (pass == 0)) continue;

@@ -300,6 +300,10 @@ void bind_render(nb::module_ &m) {
   FL_MATERIAL_KINDS(FL_BIND_MATERIAL_KIND)
 #undef FL_BIND_MATERIAL_KIND
   m.attr("MATERIAL_KINDS") = kinds;
+  // ggx_tables.h's words, which the packing puts at the head of the texel pool.
+  nb::list ggx;
+  for (float v : fl_ggx_tables) ggx.append(v);
+  m.attr("GGX_TABLES") = ggx;
   m.attr("MAX_SAMPLES") = FL_SAMPLER_MAX_SAMPLES;
   m.attr("MAX_BOUNCES") = FL_SAMPLER_MAX_BOUNCES;
   m.attr("SAMPLERS") = nb::make_tuple("sobol", "random");  // index = FL_SAMPLER_*

@@ -149,7 +149,8 @@ FL_DECLARE_STRUCT(TriUVs, FL_TRI_UVS_FIELDS)
  * the materials child_a and child_b (materials.h). DIELECTRIC and METAL (the
  * Principled BSDF's layers) read tint (f0 = F0 * specular tint, or the F82 tint),
  * ior (eta), flags (FL_MATERIAL_FLAG_*) and smoothness (the Fast Lerp s of the
- * specular lobe); GGX reads flags. */
+ * specular lobe); GGX reads flags. emission_tex (FL_NO_TEXTURE: none) is an image
+ * whose colour multiplies emission at a point (a textured Emission Color). */
 #define FL_MATERIAL_FIELDS(X, S) \
   X(S, vec3, color)              \
   X(S, uint, type)               \
@@ -167,7 +168,7 @@ FL_DECLARE_STRUCT(TriUVs, FL_TRI_UVS_FIELDS)
   X(S, float, ior)               \
   X(S, uint, flags)              \
   X(S, float, smoothness)        \
-  X(S, uint, reserved2)          \
+  X(S, uint, emission_tex)       \
   X(S, uint, reserved3)
 FL_DECLARE_STRUCT(Material, FL_MATERIAL_FIELDS)
 

@@ -30,6 +30,7 @@
 #include "light/tree.h"
 #include "light/triangle.h"
 #include "light/world.h"
+#include "materials.h"
 
 FL_NAMESPACE_BEGIN
 
@@ -174,6 +175,8 @@ FL_FN LightSample light_sample(FL_KG_DECL vec3 x, vec3 n, vec3 u) {
   TriVerts tv = FL_FETCH(tri_verts, l.type == FL_LIGHT_TRIANGLE ? l.index : 0u);
   LightSample ls = l.type == FL_LIGHT_ENV ? env_light_sample(FL_KG l, vec2(u.y, u.z))
                                           : light_sample_type(l, tv, x, vec2(u.y, u.z));
+  if (l.type == FL_LIGHT_TRIANGLE && ls.valid) /* a textured emission: its texel there */
+    ls.radiance = triangle_emission_at(FL_KG l.index, x + ls.wi * ls.dist, ls.radiance);
   ls.pdf *= pk.pmf;
   ls.valid = ls.valid && ls.pdf > 0.0f && fl_luminance(ls.radiance) > 0.0f;
   return ls;

@@ -73,6 +73,43 @@ struct MaterialSample {
 };
 #define FL_SAMPLE_GLOSSY 8u
 
+/* Emitted radiance of material m at texture coordinates uv: its emission, times its
+ * emission texture's colour where it has one (clamped at 0). */
+FL_FN vec3 material_emission(FL_KG_DECL Material m, vec2 uv) {
+  if (m.emission_tex == FL_NO_TEXTURE) return m.emission;
+  return max(texture_color(FL_KG m.emission_tex, uv, vec3(1.0f)), vec3(0.0f)) * m.emission;
+}
+
+/* Texture coordinates of point y on triangle prim (0, 0 without a UV map): the
+ * barycentrics of y's projection onto the triangle's plane. */
+FL_FN vec2 triangle_uv_at(FL_KG_DECL uint prim, vec3 y) {
+  if ((FL_FETCH(tri_material, prim) & FL_TRI_UV_BIT) == 0u) return vec2(0.0f, 0.0f);
+  TriVerts tv = FL_FETCH(tri_verts, prim);
+  vec3 p0 = fl_xyz(tv.v0);
+  vec3 e1 = fl_xyz(tv.v1) - p0;
+  vec3 e2 = fl_xyz(tv.v2) - p0;
+  vec3 d = y - p0;
+  float d00 = dot(e1, e1), d01 = dot(e1, e2), d11 = dot(e2, e2);
+  float d20 = dot(d, e1), d21 = dot(d, e2);
+  float det = d00 * d11 - d01 * d01;
+  float b1 = det > 0.0f ? clamp((d11 * d20 - d01 * d21) / det, 0.0f, 1.0f) : 0.0f;
+  float b2 = det > 0.0f ? clamp((d00 * d21 - d01 * d20) / det, 0.0f, 1.0f - b1) : 0.0f;
+  TriUVs tu = FL_FETCH(tri_uvs, prim);
+  vec2 t0 = vec2(tu.uv01.x, tu.uv01.y);
+  vec2 t1 = vec2(tu.uv01.z, tu.uv01.w);
+  vec2 t2 = vec2(tu.uv2.x, tu.uv2.y);
+  float b0 = 1.0f - b1 - b2;
+  return vec2(t0.x * b0 + t1.x * b1 + t2.x * b2, t0.y * b0 + t1.y * b1 + t2.y * b2);
+}
+
+/* Emitted radiance of triangle prim's material at its point y where its emission is
+ * textured, else `constant` (NEE of an emissive triangle). */
+FL_FN vec3 triangle_emission_at(FL_KG_DECL uint prim, vec3 y, vec3 constant) {
+  Material m = FL_FETCH(materials, FL_FETCH(tri_material, prim) & FL_TRI_MATERIAL_MASK);
+  if (m.emission_tex == FL_NO_TEXTURE) return constant;
+  return material_emission(FL_KG m, triangle_uv_at(FL_KG prim, y));
+}
+
 /* The parameters of material m at texture coordinates uv: each input its
  * texture's value or its constant; GGX's roughness r becomes alpha = r^2, as
  * Blender's Glossy BSDF. MIX and ADD trees resolve to one leaf, picked with
@@ -83,7 +120,7 @@ struct MaterialSample {
  * factors of emitting children are constant), so it is never sampled. */
 FL_FN MaterialParams material_resolve(FL_KG_DECL Material m, vec2 uv, float u) {
   MaterialParams mp;
-  mp.emission = m.emission;
+  mp.emission = material_emission(FL_KG m, uv);
   float weight = 1.0f;
   for (uint depth = 0u; depth < FL_MATERIAL_MAX_DEPTH; depth++) {
     if (m.type != FL_MATERIAL_MIX && m.type != FL_MATERIAL_ADD) break;

@@ -26,15 +26,23 @@ FL_NAMESPACE_BEGIN
 
 /* ---- Cycles' lookup_table_read, on fl_ggx_tables ------------------------ */
 
+/* Word i of the GGX tables: C++'s constant array; in the Vulkan shader the same words
+ * at the head of the texel pool (the packing puts _core.GGX_TABLES there). */
+#ifdef __cplusplus
+FL_FN float fl_ggx_table(int i) { return fl_ggx_tables[i]; }
+#else
+float fl_ggx_table(int i) { return uintBitsToFloat(texels[i]); }
+#endif
+
 /* Linear interpolation of `size` nodes at i / (size - 1) from `offset`; x clamped to [0, 1]. */
 FL_FN float fl_table_read(float x, int offset, int size) {
   x = x >= 0.0f ? min(x, 1.0f) * float(size - 1) : 0.0f; /* NaN: 0 */
   int index = min(int(x), size - 1);
   int nindex = min(index + 1, size - 1);
   float t = x - float(index);
-  float d0 = fl_ggx_tables[index + offset];
+  float d0 = fl_ggx_table(index + offset);
   if (t == 0.0f) return d0;
-  return (1.0f - t) * d0 + t * fl_ggx_tables[nindex + offset];
+  return (1.0f - t) * d0 + t * fl_ggx_table(nindex + offset);
 }
 
 /* The 2D table [y][x] of xsize x ysize nodes, bilinear. */

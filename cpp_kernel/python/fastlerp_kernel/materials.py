@@ -133,6 +133,7 @@ KINDS = {
     ),
 }
 MAX_DEPTH = 32  # materials.h FL_MATERIAL_MAX_DEPTH
+GGX_TABLE_WORDS = np.asarray(_core.GGX_TABLES, np.float32).view(np.uint32)  # ggx_tables.h
 MATERIAL_TYPES = tuple(KINDS)
 CHANNELS = {"r": 0, "g": 1, "b": 2, "a": 3, "rgb": 4}  # textures.h FL_CHANNEL_COLOR = 4
 INTERPOLATIONS = ("linear", "closest")
@@ -193,6 +194,17 @@ def check_material(where: str, m: dict, depth: int = 0) -> dict:
         out[key] = _input(here, m.get(key, default), row, check, "rgb")
     for key, check in row.constants.items():
         out[key] = check(f"{where}.{key}", m[key]) if key in m else check(f"{where}.{key}")
+    if "emission_color" in m:  # an image whose colour multiplies the emission
+        if depth > 0:
+            raise ValueError(
+                f"{where}.emission_color: a textured emission is supported on a top-level "
+                f"material only, not inside a mix"
+            )
+        if not isinstance(m["emission_color"], dict):
+            raise ValueError(f"{where}.emission_color must be a texture input dict")
+        out["emission_color"] = check_texture_input(
+            f"{where}.emission_color", m["emission_color"], "rgb"
+        )
     if row.children:
         if depth >= MAX_DEPTH:
             raise ValueError(f"{where}: shader mixes nest deeper than {MAX_DEPTH}")
@@ -208,6 +220,8 @@ def check_material(where: str, m: dict, depth: int = 0) -> dict:
             raise ValueError(
                 f"{where}: a textured mix factor over an emitting shader is not supported"
             )
+        if "emission_color" in out and any(max(emission_of(out[c])) > 0 for c in ("a", "b")):
+            raise ValueError(f"{where}: a textured emission over emitting shaders is not supported")
         return out
     color = m.get("color", [0.8, 0.8, 0.8])
     out["color"] = _input(f"{where}.color", color, row, lambda v: rgb(where, v), "rgb")
@@ -271,7 +285,7 @@ def pack_materials(materials: list[dict]) -> tuple[np.ndarray, np.ndarray]:
 
     def new_row() -> int:
         row = np.zeros((), dtype("Material"))
-        row["color_tex"] = row["param_tex"] = row["normal_tex"] = NO_TEXTURE
+        row["color_tex"] = row["param_tex"] = row["normal_tex"] = row["emission_tex"] = NO_TEXTURE
         rows.append(row)
         return len(rows) - 1
 
@@ -291,6 +305,8 @@ def pack_materials(materials: list[dict]) -> tuple[np.ndarray, np.ndarray]:
                 row["param"] = kind.param(m)
         for name, value in kind.fields(m).items():
             row[name] = value
+        if "emission_color" in m:
+            row["emission_tex"] = texture(m["emission_color"])
         if kind.children:
             a, b = new_row(), new_row()
             row["child_a"], row["child_b"] = a, b
@@ -319,9 +335,10 @@ def pack_textures(textures: list, prefix=None) -> tuple[np.ndarray, np.ndarray]:
     """The TextureImage structs and the texel words of checked textures: RGBA8
     images one word a texel (sRGB ones decoded by the kernel after filtering,
     as Cycles), float images four words, converted to linear here; the words of
-    ``prefix`` (the environment map's table, light/env.h) come first."""
+    ``prefix`` (the environment map's table, light/env.h) come first, after the GGX
+    tables (ggx_tables.h), which the Vulkan shader reads from there."""
     images = np.zeros(len(textures), dtype("TextureImage"))
-    chunks = [] if prefix is None else [np.asarray(prefix, np.uint32)]
+    chunks = [GGX_TABLE_WORDS] + ([] if prefix is None else [np.asarray(prefix, np.uint32)])
     offset = sum(c.size for c in chunks)
     for i, t in enumerate(textures):
         px = t.pixels

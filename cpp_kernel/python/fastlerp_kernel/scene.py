@@ -33,7 +33,9 @@ A scene holds:
     colour * k in W / (m^2 sr), as Cycles' Emission shader on a mesh
     (two-sided); it does not reflect.
     Any material may add ``"emission": rgb``, radiance emitted on both sides
-    on top of its reflection.
+    on top of its reflection; a top-level one may add ``"emission_color"``, a
+    texture input whose colour multiplies its emission at each point (a textured
+    Emission Color; next-event estimation reads it at the sampled point).
     ``color``, ``smoothness`` and ``roughness`` may instead be a texture
     input ``{"texture": index into textures, "channel": "rgb" | "r" | "g" |
     "b" | "a" (rgb: the colour, or its luminance for a scalar), "interpolation":

@@ -4,9 +4,9 @@
  * constant table of luminance x sin(theta) (pbrt-v4's PiecewiseConstant2D,
  * Cycles' background map) and combined with BSDF sampling by MIS.
  *
- * The table (built by packing.py at up to 1024 x 512 cells) starts the texel
- * buffer, as float bits: the marginal CDF over rows (h + 1 values), the h
- * conditional CDFs over columns (w + 1 each), then the table's density over
+ * The table (built by packing.py at up to 1024 x 512 cells) follows the GGX
+ * tables at the head of the texel buffer (ggx_tables.h), as float bits: the marginal CDF over rows
+ * (h + 1 values), the h conditional CDFs over columns (w + 1 each), then the table's density over
  * (u, v) (w h values, mean 1). Blender's mapping: u = 1/2 - atan2(y, x) / 2 pi,
  * v = 1 - theta / pi (row 0 at the bottom, v = 1 the zenith); a direction's
  * solid-angle density is p(u, v) / (2 pi^2 sin theta).
@@ -17,13 +17,16 @@
 #define FASTLERP_LIGHT_ENV_H
 
 #include "../common.h"
+#include "../ggx_tables.h"
 #include "../layout.h"
 #include "../textures.h"
 #include "common.h"
 
 FL_NAMESPACE_BEGIN
 
-FL_FN float env_table(FL_KG_DECL uint i) { return uintBitsToFloat(FL_FETCH(texels, i)); }
+FL_FN float env_table(FL_KG_DECL uint i) {
+  return uintBitsToFloat(FL_FETCH(texels, FL_GGX_TABLES_WORDS + i));
+}
 
 /* (u, v) of world direction dir (unit) in the rotated map. */
 FL_FN vec2 env_uv(Light l, vec3 dir) {
