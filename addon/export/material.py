@@ -285,11 +285,11 @@ def _principled(
     emission, emission_color = [0.0, 0.0, 0.0], None
     if "Emission Strength" in node.inputs and value("Emission Strength") > 0.0:
         strength = value("Emission Strength")
-        color = rgb(value("Emission Color")) if nested else textured("Emission Color", rgb)
-        if isinstance(color, dict):  # the image's colour times the strength
-            emission, emission_color = [strength] * 3, color
+        glow = rgb(value("Emission Color")) if nested else textured("Emission Color", rgb)
+        if isinstance(glow, dict):  # the image's colour times the strength
+            emission, emission_color = [strength] * 3, glow
         else:
-            emission = [c * strength for c in color]
+            emission = [c * strength for c in glow]
     if "Alpha" in node.inputs and value("Alpha") < 1.0:
         warnings.add(f"{here}: Alpha below 1 is not rendered (opaque)")
     distribution = getattr(node, "distribution", "MULTI_GGX")

@@ -160,7 +160,7 @@ def header_text(data: dict) -> str:
         "",
         "#ifdef __cplusplus",
         "FL_NAMESPACE_BEGIN",
-        f"static const float fl_ggx_tables[FL_GGX_TABLES_WORDS] = {{",
+        "static const float fl_ggx_tables[FL_GGX_TABLES_WORDS] = {",
         body,
         "};",
         "FL_NAMESPACE_END",

@@ -129,3 +129,57 @@ def test_the_fast_lerp_glossy_sampler_renders_principled_with_the_lerp_lobe(fres
     assert 0.0 < ball["smoothness"] < 1.0
     image, _ = fresh.fast_lerp_render(scene, 64, BOUNCES, seed=1)
     assert image.mean() > 0.01
+
+
+def _checker_image(size=4):
+    import numpy as np
+
+    image = bpy.data.images.new("emitter", size, size, alpha=True)
+    image.colorspace_settings.name = "sRGB"
+    i, j = np.meshgrid(np.arange(size), np.arange(size), indexing="ij")
+    px = np.ones((size, size, 4), np.float32)
+    odd = ((i + j) % 2 == 1)[..., None]
+    px[..., :3] = np.where(odd, [0.1, 0.3, 0.9], [0.95, 0.35, 0.05])
+    image.pixels.foreach_set(px.reshape(-1))
+    image.pack()
+    return image
+
+
+@pytest.mark.parametrize("shader", ["ShaderNodeEmission", "ShaderNodeBsdfPrincipled"])
+def test_a_textured_emission_color_lights_the_scene_as_in_cycles(fresh, shader):
+    # An emissive plane whose Emission Color is a checker image (Closest) above a grey
+    # floor and the sphere, no other light: the floor's light and the visible emitter
+    # carry the image (NEE reads the texel it samples).
+    def emitter_material():
+        mat = bpy.data.materials.new("Emitter")
+        nodes, links = mat.node_tree.nodes, mat.node_tree.links
+        for node in list(nodes):
+            if node.bl_idname != "ShaderNodeOutputMaterial":
+                nodes.remove(node)
+        node = nodes.new(shader)
+        tex = nodes.new("ShaderNodeTexImage")
+        tex.image = _checker_image()
+        tex.interpolation = "Closest"
+        if shader == "ShaderNodeEmission":
+            links.new(tex.outputs["Color"], node.inputs["Color"])
+            node.inputs["Strength"].default_value = 8.0
+        else:
+            links.new(tex.outputs["Color"], node.inputs["Emission Color"])
+            node.inputs["Emission Strength"].default_value = 8.0
+            node.inputs["Base Color"].default_value = (0.05, 0.05, 0.05, 1.0)
+        links.new(node.outputs[0], nodes["Material Output"].inputs["Surface"])
+        return mat
+
+    scene = sphere_scene(fresh, lambda: principled_material({"Roughness": 0.4}))
+    for obj in [o for o in scene.objects if o.type == "LIGHT"]:
+        bpy.data.objects.remove(obj)
+    fresh.set_world(scene.world, (0.0, 0.0, 0.0), 1.0)
+    plane = fresh.add_mesh_object("Emitter", "plane", emitter_material(), smooth=False,
+                                  size=2.5, location=(-1.2, 1.0, 2.4))  # fmt: skip
+    plane.rotation_euler = (math.radians(-35), math.radians(20), 0.0)
+    from helpers import extension_module
+
+    exported = extension_module("export").export_scene(bpy.context.evaluated_depsgraph_get())
+    assert not [w for w in exported.warnings if "Emission" in w or "linked" in w]
+    assert any("emission_color" in m for m in exported.scene.materials)
+    _compare(fresh, scene, f"textured emission ({shader})")
