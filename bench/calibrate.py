@@ -23,6 +23,7 @@ bench/results/calibration.json. About 12 minutes on the 2-core development machi
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -124,9 +125,11 @@ def proxy_material(roughness: float, diffuse_mix: float):
 class Setup:
     """One lighting set-up in the current file: its scene and sphere."""
 
-    def __init__(self, name: str, size: int):
+    def __init__(self, name: str, size: int, threads: int = 0):
         self.name = name
         self.scene, self.sphere, _ = build_setup(name, size)
+        if threads:
+            self.scene.render.threads_mode, self.scene.render.threads = "FIXED", threads
 
     def kernel_scene(self):
         """(the kernel scene with the Fast Lerp sphere, the sphere's material index)."""
@@ -160,33 +163,149 @@ class Setup:
         return np.where(coverage > 1e-3, image[..., 0] / np.maximum(coverage, 1e-3), 0.0)
 
 
-def render_setup(name, args, log) -> tuple[dict, bool]:
-    """FAST_LERP, Glossy and Diffuse images of a set-up, and whether they came from the cache."""
-    key = f"{name.replace(' ', '_')}_{args.size}_{args.samples}_{args.cycles_samples}_v2.npz"
-    path = os.path.join(args.cache, key) if args.cache else None
-    if path and os.path.exists(path):
-        log(f"{name}: renders from {path}")
-        return dict(np.load(path)), True
-    setup = Setup(name, args.size)
-    scene, index = setup.kernel_scene()
-    data = {"mask": kernel.coverage(scene)[..., index], "mu": setup.incidence()}
-    for s in KNOTS:
-        scene.materials[index]["smoothness"] = s
-        data[f"fl_{s:g}"], data[f"flvar_{s:g}"], seconds = kernel.render(
-            scene, args.samples, seed=11, max_bounces=BOUNCES, mode="nee"
-        )
-        log(f"{name}: FAST_LERP s={s:g} {seconds:.1f} s")
-    for r in ROUGHNESS_GRID:
+def fit_items(knots) -> list[tuple]:
+    """The renders the fit needs of each set-up (items of render_items)."""
+    return [("incidence",), *[("fast_lerp", s) for s in knots],
+            *[("glossy", r) for r in ROUGHNESS_GRID], ("diffuse",)]  # fmt: skip
+
+
+def item_keys(item) -> tuple[str, ...]:
+    """The keys of an item's images in a set-up's data."""
+    kind = item[0]
+    if kind == "incidence":
+        return ("mask", "mu")
+    if kind == "fast_lerp":
+        return (f"fl_{item[1]:g}", f"flvar_{item[1]:g}")
+    if kind == "glossy":
+        return (f"ggx_{item[1]:g}",)
+    return ("diffuse",) if kind == "diffuse" else (item[1],)
+
+
+def render_items(name: str, size: int, items, samples: int, cycles_samples: int,
+                 threads: int = 0, log=None) -> dict:  # fmt: skip
+    """The images of ``items`` of set-up ``name`` at size x size: {key (item_keys): array}.
+
+    An item is ("incidence",) (the sphere's coverage and incidence), ("fast_lerp", s),
+    ("glossy", r) or ("diffuse",) (Cycles at cycles_samples), or ("proxy", key, s, spec,
+    seed) (Cycles renders the proxy at s, spec ("table", knots, columns) the Fast Lerp node
+    built from that table, ("single", r, m) the single-lobe mix, at cycles_samples). Every
+    image is a pure function of its item and the settings, whichever process renders it and
+    with whatever other items: the farm's tasks (--scheduler, --workers) render chunks."""
+    setup = Setup(name, size, threads)
+    exported, trees, out = None, {}, {}
+    for item in items:
         start = time.perf_counter()
-        glossy = bpy_scene.material("Glossy", "glossy", SPHERE_COLOR, r)
-        data[f"ggx_{r:g}"] = setup.cycles(glossy, args.cycles_samples, seed=3)
-        log(f"{name}: Cycles Multiscatter GGX r={r:g} {time.perf_counter() - start:.1f} s")
-    diffuse = bpy_scene.material("Diffuse", "diffuse", SPHERE_COLOR)
-    data["diffuse"] = setup.cycles(diffuse, args.cycles_samples, seed=3)
-    if path:
-        os.makedirs(args.cache, exist_ok=True)
-        np.savez(path, **data)
-    return data, False
+        kind = item[0]
+        if kind in ("incidence", "fast_lerp") and exported is None:
+            exported = setup.kernel_scene()
+        if kind == "incidence":
+            scene, index = exported
+            out["mask"] = kernel.coverage(scene, threads=threads)[..., index]
+            out["mu"] = setup.incidence()
+        elif kind == "fast_lerp":
+            scene, index = exported
+            scene.materials[index]["smoothness"] = item[1]
+            out[f"fl_{item[1]:g}"], out[f"flvar_{item[1]:g}"], _ = kernel.render(
+                scene, samples, seed=11, max_bounces=BOUNCES, mode="nee", threads=threads
+            )
+        elif kind in ("glossy", "diffuse"):
+            args = (SPHERE_COLOR, item[1]) if kind == "glossy" else (SPHERE_COLOR,)
+            mat = bpy_scene.material(kind.title(), kind, *args)
+            out[item_keys(item)[0]] = setup.cycles(mat, cycles_samples, seed=3)
+        elif kind == "proxy":
+            _, key, s, spec, seed = item
+            if spec[0] == "table":
+                fitted = calibration.ProxyTable(spec[1], spec[2])
+                if fitted.version not in trees:
+                    trees[fitted.version] = nodes.proxy_tree_of(fitted, f"Proxy {fitted.version}")
+                mat = fast_lerp_proxy_material(trees[fitted.version], s)
+            else:
+                mat = proxy_material(spec[1], spec[2])
+            out[key] = setup.cycles(mat, cycles_samples, seed=seed)
+        else:
+            raise ValueError(f"unknown calibration render {item!r}")
+        if log is not None:
+            log(f"{name}: {' '.join(f'{v:g}' if isinstance(v, float) else str(v) for v in item[:3])}"
+                f" {time.perf_counter() - start:.1f} s")  # fmt: skip
+    return out
+
+
+CHUNK = 6  # items per farm task: a task rebuilds its set-up's scene, about a second
+
+
+@contextlib.contextmanager
+def farm(args, log):
+    """(FarmOptions, the open cluster's (client, threads)) for the whole run (--scheduler,
+    else --workers N local workers); None without either: the renders run in this process."""
+    if not (args.scheduler or args.workers):
+        yield None
+        return
+    from addon.farm.run import FarmError, FarmOptions, connect
+
+    options = FarmOptions(blend="", frames=None, out="", scheduler=args.scheduler,
+                          workers=args.workers, retries=args.retries)  # fmt: skip
+    try:
+        with connect(options, log) as cluster:
+            yield options, cluster
+    except FarmError as exc:
+        raise SystemExit(f"bench.calibrate: {exc}") from None
+
+
+def render_all(requests: dict, args, log, cluster=None) -> dict:
+    """{set-up: {key: array}} of {set-up: [items]}: in this process, or on the farm's
+    ``cluster`` (from ``farm``) as tasks of CHUNK items."""
+    if cluster is None:
+        return {name: render_items(name, args.size, items, args.samples, args.cycles_samples,
+                                   log=log) for name, items in requests.items() if items}  # fmt: skip
+    from addon.farm.run import run_calls
+
+    calls = [
+        (f"{name} {i // CHUNK + 1}", "bench.calibrate", "render_items",
+         (name, args.size, items[i : i + CHUNK], args.samples, args.cycles_samples))
+        for name, items in requests.items()
+        for i in range(0, len(items), CHUNK)
+    ]  # fmt: skip
+    if not calls:
+        return {}
+    log(f"{len(calls)} render tasks on the farm")
+    options, connection = cluster
+    results = run_calls(options, calls, log, cluster=connection)
+    out: dict = {}
+    for (label, *_), result in zip(calls, results, strict=True):
+        if isinstance(result, str):
+            raise SystemExit(f"bench.calibrate: the renders of {label} failed: {result}")
+        out.setdefault(label.rsplit(" ", 1)[0], {}).update(result)
+    return out
+
+
+def cache_path(args, name: str, verify: bool = False) -> str | None:
+    """The cache file of a set-up's fit renders, or of its verification renders."""
+    samples = () if verify else (args.samples,)
+    parts = ("verify_" * verify + name.replace(" ", "_"), args.size, *samples, args.cycles_samples)
+    return os.path.join(args.cache, "_".join(map(str, parts)) + "_v2.npz") if args.cache else None
+
+
+def render_setups(args, log, cluster=None) -> tuple[dict, bool]:
+    """Each set-up's images for the fit (fit_items), from the cache where it has them; and
+    whether the cache had them all."""
+    data, requests = {}, {}
+    for name in args.setups:
+        path = cache_path(args, name)
+        data[name] = dict(np.load(path)) if path and os.path.exists(path) else {}
+        requests[name] = [i for i in fit_items(args.knots)
+                          if any(k not in data[name] for k in item_keys(i))]  # fmt: skip
+        if not requests[name] and path:
+            log(f"{name}: renders from {path}")
+    # In this process a set-up at a time, each cached as soon as it is rendered.
+    batches = [requests] if cluster else [{name: items} for name, items in requests.items()]
+    for batch in batches:
+        for name, images in render_all(batch, args, log, cluster).items():
+            data[name].update(images)
+            path = cache_path(args, name)
+            if path:
+                os.makedirs(args.cache, exist_ok=True)
+                np.savez(path, **data[name])
+    return data, not any(requests.values())
 
 
 def glossy_image(data: dict, r: float) -> np.ndarray:
@@ -217,9 +336,23 @@ TERM_GAIN = 0.005
 UNUSED = {"DIFFUSE_SLOPE": 0.0, "GLOSSY_2": 0.0, "GLOSSY_2_SLOPE": 0.0}
 
 
-def clipped(params: dict) -> dict:
-    """The parameters held to their PARAMETERS ranges."""
-    return {k: min(max(float(v), PARAMETERS[k][0]), PARAMETERS[k][1]) for k, v in params.items()}
+def clipped(params: dict, floor: float = 0.0) -> dict:
+    """The parameters held to their PARAMETERS ranges, the roughnesses to at least ``floor``."""
+    low = {"ROUGHNESS": floor, "ROUGHNESS_2": floor}
+    return {k: min(max(float(v), PARAMETERS[k][0], low.get(k, 0.0)), PARAMETERS[k][1])
+            for k, v in params.items()}  # fmt: skip
+
+
+def roughness_floor(s: float) -> float:
+    """The least roughness of the proxy's lobes: that of the GGX lobe nearest the lerp lobe at
+    normal incidence (bench/lobe_distance.py, L1), or the single-lobe proxy's where that is
+    sharper (s >= 0.85, where a 96-pixel standard scene showed it close). Without it the fit
+    on 24-pixel images made the second lobe a near-mirror (roughness 0-0.06), which a pixel
+    spanning several degrees of normals cannot tell from the lerp lobe's spike but a larger
+    image shows as sharp reflections the lerp lobe does not have (README, Calibration)."""
+    from bench import lobe_distance
+
+    return min(lobe_distance.nearest_ggx_roughness(s, 0.0), single_lobe.roughness(s))
 
 
 def proxy_image(data: dict, p: dict) -> np.ndarray:
@@ -235,20 +368,21 @@ def proxy_image(data: dict, p: dict) -> np.ndarray:
     return m * data["diffuse"] + (1.0 - m) * glossy
 
 
-def proxy_error(setups: dict, s: float, p: dict) -> float:
+def proxy_error(setups: dict, s: float, p: dict, floor: float = 0.0) -> float:
     """Mean over set-ups of the relative error of the blended proxy against FAST_LERP."""
-    p = clipped(p)
+    p = clipped(p, floor)
     return float(np.mean([
         metrics.relative_error(data[f"fl_{s:g}"], proxy_image(data, p), data["mask"])
         for data in setups.values()
     ]))  # fmt: skip
 
 
-def minimise(setups, s, names, start: dict) -> tuple[dict, float]:
-    """Nelder-Mead over the parameters ``names`` from ``start`` (the others held)."""
+def minimise(setups, s, names, start: dict, floor: float = 0.0) -> tuple[dict, float]:
+    """Nelder-Mead over the parameters ``names`` from ``start`` (the others held), the
+    roughnesses at least ``floor``."""
 
     def cost(v):
-        return proxy_error(setups, s, {**start, **dict(zip(names, v, strict=True))})
+        return proxy_error(setups, s, {**start, **dict(zip(names, v, strict=True))}, floor)
 
     x0 = [start[n] for n in names]
     result = scipy.optimize.minimize(
@@ -258,13 +392,14 @@ def minimise(setups, s, names, start: dict) -> tuple[dict, float]:
                      [v + (0.08 if i == j else 0.0) for j, v in enumerate(x0)]
                      for i in range(len(x0))]},
     )  # fmt: skip
-    best = clipped({**start, **dict(zip(names, result.x, strict=True))})
+    best = clipped({**start, **dict(zip(names, result.x, strict=True))}, floor)
     return best, proxy_error(setups, s, best)
 
 
 def fit_knot(setups, s, previous: dict | None) -> dict:
-    """The proxy at one interior knot: each stage of STAGES from the last kept one."""
-    r0 = single_lobe.roughness(s)
+    """The proxy at one interior knot: each stage of STAGES from the last kept one, every
+    lobe's roughness at least roughness_floor(s)."""
+    r0, floor = single_lobe.roughness(s), roughness_floor(s)
     kept = {"ROUGHNESS": r0, "DIFFUSE_MIX": single_lobe.diffuse_mix(s),
             "ROUGHNESS_2": min(1.0, 2.0 * r0 + 0.1), **UNUSED}  # fmt: skip
     kept_error = None
@@ -278,7 +413,8 @@ def fit_knot(setups, s, previous: dict | None) -> dict:
             ]
         if previous is not None:
             starts.append({**kept, **{n: previous[n] for n in names}})
-        fits = [minimise(setups, s, names, start) for start in starts]
+        starts = [clipped(start, floor) for start in starts]
+        fits = [minimise(setups, s, names, start, floor) for start in starts]
         params, error = min(fits, key=lambda f: f[1])
         errors[stage] = error
         if kept_error is None or kept_error - error > TERM_GAIN:
@@ -291,12 +427,12 @@ def fit_knot(setups, s, previous: dict | None) -> dict:
         # knot (1 - clamp(y) = clamp(1 - y)): the columns then interpolate between knots.
         kept["ROUGHNESS"], kept["ROUGHNESS_2"] = kept["ROUGHNESS_2"], kept["ROUGHNESS"]
         kept["GLOSSY_2"], kept["GLOSSY_2_SLOPE"] = 1.0 - kept["GLOSSY_2"], -kept["GLOSSY_2_SLOPE"]
-    return {"s": s, **kept, "terms": used, "fit_error": errors}
+    return {"s": s, **kept, "terms": used, "fit_error": errors, "roughness_floor": floor}
 
 
-def fit(setups, log) -> list[dict]:
+def fit(setups, knots, log) -> list[dict]:
     table, previous = [], None
-    for s in KNOTS:
+    for s in knots:
         if s == 0.0:
             entry = {"s": s, "ROUGHNESS": 1.0, "DIFFUSE_MIX": 1.0, "ROUGHNESS_2": 1.0, **UNUSED}
         elif s == 1.0:
@@ -334,41 +470,49 @@ def measure(fast_lerp, fast_lerp_variance, image_a, image_b, mask) -> tuple[floa
     return error, math.hypot(cycles_floor, kernel_floor)
 
 
-def verify(table, setups, args, log) -> None:
+def verify(table, setups, args, log, cluster=None) -> None:
     """Cycles renders, at every knot, the fitted proxy through the node tree nodes.py builds
     from it (what ships) and the single-lobe proxy of bench/single_lobe.py, each with two
     seeds of half the samples; their errors against FAST_LERP are stored beside the floor."""
     half = max(1, args.cycles_samples // 2)
     fitted = proxy_table(table)
+    spec = ("table", fitted.knots, fitted.columns)
+    tags, cached, requests = {}, {}, {}
+    for entry in table:
+        s = entry["s"]
+        r, m = single_lobe.roughness(s), single_lobe.diffuse_mix(s)
+        # At a knot the node tree's polylines give that knot's own values: they name it.
+        knot = "_".join(f"{entry[c]:.4f}" for c in calibration.COLUMNS)
+        tags[s] = {"new": (f"{s:g}_{knot}", spec), "old": (f"{r:.4f}_{m:.4f}", ("single", r, m))}
+    for name in setups:
+        path = cache_path(args, name, verify=True)
+        cached[name] = dict(np.load(path)) if path and os.path.exists(path) else {}
+        requests[name] = [
+            ("proxy", f"{ab}_{tag}", s, proxy_spec, seed)
+            for s, labels in tags.items()
+            for tag, proxy_spec in labels.values()
+            for ab, seed in (("a", 21), ("b", 22))
+            if f"{ab}_{tag}" not in cached[name]
+        ]
+    settings = argparse.Namespace(**{**vars(args), "cycles_samples": half})
+    for name, images in render_all(requests, settings, log, cluster).items():
+        cached[name].update(images)
+        path = cache_path(args, name, verify=True)
+        if path:
+            os.makedirs(args.cache, exist_ok=True)
+            np.savez(path, **cached[name])
     for name, data in setups.items():
-        key = f"verify_{name.replace(' ', '_')}_{args.size}_{args.cycles_samples}_v2.npz"
-        path = os.path.join(args.cache, key) if args.cache else None
-        cached = dict(np.load(path)) if path and os.path.exists(path) else {}
-        setup = None
         for entry in table:
             s = entry["s"]
-            r, m = single_lobe.roughness(s), single_lobe.diffuse_mix(s)
-            # At a knot the node tree's polylines give that knot's own values: they name it.
-            knot = "_".join(f"{entry[c]:.4f}" for c in calibration.COLUMNS)
-            for label, tag in (("new", f"{s:g}_{knot}"), ("old", f"{r:.4f}_{m:.4f}")):
-                if f"a_{tag}" not in cached:
-                    setup = setup or Setup(name, args.size)
-                    if label == "new":
-                        tree = nodes.proxy_tree_of(fitted, f"Proxy {fitted.version}")
-                        mat = fast_lerp_proxy_material(tree, s)
-                    else:
-                        mat = proxy_material(r, m)
-                    cached[f"a_{tag}"] = setup.cycles(mat, half, seed=21)
-                    cached[f"b_{tag}"] = setup.cycles(mat, half, seed=22)
+            for label, (tag, _) in tags[s].items():
                 error, floor = measure(data[f"fl_{s:g}"], data[f"flvar_{s:g}"],
-                                       cached[f"a_{tag}"], cached[f"b_{tag}"], data["mask"])  # fmt: skip
+                                       cached[name][f"a_{tag}"], cached[name][f"b_{tag}"],
+                                       data["mask"])  # fmt: skip
                 entry.setdefault(f"error_{label}", {})[name] = error
                 entry.setdefault(f"noise_floor_{label}", {})[name] = floor
             log(f"{name}: s={s:g} single lobe {entry['error_old'][name]:.2%}, "
                 f"calibrated {entry['error_new'][name]:.2%}, "
                 f"floor {entry['noise_floor_new'][name]:.2%}")  # fmt: skip
-        if path:
-            np.savez(path, **cached)
     for entry in table:
         for key in ("error_new", "error_old", "noise_floor_new", "noise_floor_old"):
             entry[f"mean_{key}"] = float(np.mean(list(entry[key].values())))
@@ -409,74 +553,109 @@ def write_table(table) -> None:
         f.write(pattern.sub(lambda m: m.group(1) + block + m.group(3), osl))
 
 
+def _knots(text: str) -> tuple[float, ...]:
+    try:
+        knots = tuple(float(k) for k in text.split(","))
+        calibration.check_table(knots)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"--knots {text}: {exc}") from None
+    return knots
+
+
+def _setups(text: str) -> tuple[str, ...]:
+    names = tuple(n.strip() for n in text.split(","))
+    unknown = [n for n in names if n not in SETUPS]
+    if unknown:
+        raise argparse.ArgumentTypeError(
+            f"no set-up {unknown[0]!r}; the set-ups: {', '.join(SETUPS)}"
+        )
+    return names
+
+
+def results(table, args, elapsed: float, from_cache: bool) -> dict:
+    """What bench/results/calibration.json stores (``minutes`` the only timing)."""
+    return {
+        "size": args.size,
+        "fast_lerp_samples": args.samples,
+        "cycles_samples": args.cycles_samples,
+        "bounces": BOUNCES,
+        "setups": {name: SETUPS[name] for name in args.setups},
+        "roughness_grid": ROUGHNESS_GRID,
+        "term_gain": TERM_GAIN,
+        "minutes": elapsed / 60,
+        "renders_from_cache": from_cache,
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores",
+        "knots": table,
+    }
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--write", action="store_true", help="write the table into the add-on")
+    parser.add_argument("--json", help="write the results (bench/results/calibration.json's "
+                        "content) to this file")  # fmt: skip
     parser.add_argument("--cache", help="folder keeping the set-up renders between runs")
     parser.add_argument("--size", type=int, default=32, help="image side in pixels")
     parser.add_argument("--samples", type=int, default=6144, help="FAST_LERP samples per pixel")
     parser.add_argument("--cycles-samples", type=int, default=4096, help="Cycles samples")
+    parser.add_argument("--knots", type=_knots, default=KNOTS,
+                        help="smoothness knots, 0 to 1: 0,0.5,1 (default 0, 0.05, ..., 1)")  # fmt: skip
+    parser.add_argument("--setups", type=_setups, default=tuple(SETUPS),
+                        help=f"lighting set-ups, comma-separated (default all: {', '.join(SETUPS)})")  # fmt: skip
+    parser.add_argument("--scheduler", help="render on a running Dask scheduler, tcp://HOST:8786")
+    parser.add_argument("--workers", type=int, default=0, help="render on a local Dask cluster "
+                        "of N workers (default: in this process)")  # fmt: skip
+    parser.add_argument("--retries", type=int, default=2, help="resubmissions of a failed task")
     parser.add_argument("--fit-only", action="store_true", help="fit, print, verify nothing")
     args = parser.parse_args(argv)
     if args.size < 4 or args.samples < 1 or args.cycles_samples < 2:
         parser.error("--size must be at least 4, --samples at least 1, --cycles-samples at least 2")
+    if args.workers < 0 or args.retries < 0:
+        parser.error("--workers and --retries must be at least 0")
     start = time.perf_counter()
 
     def log(message):
         print(f"[{time.perf_counter() - start:7.1f} s] {message}", flush=True)
 
     addon.register()
-    rendered = {name: render_setup(name, args, log) for name in SETUPS}
-    setups = {name: data for name, (data, _) in rendered.items()}
-    from_cache = all(cached for _, cached in rendered.values())
-    table = fit(setups, log)
-    if args.fit_only:
-        return 0
-    verify(table, setups, args, log)
-    # A knot keeps its incidence terms and second lobe only where the verified renders
-    # (not the blended images) show them lowering the mean error by TERM_GAIN; elsewhere
-    # it falls back to the single-lobe proxy, and the fallback is verified in turn.
-    fallback = [e for e in table
-                if 0.0 < e["s"] < 1.0 and e["mean_error_new"] > e["mean_error_old"] - TERM_GAIN]  # fmt: skip
-    for e in fallback:
-        r, m = single_lobe.roughness(e["s"]), single_lobe.diffuse_mix(e["s"])
-        e.update(ROUGHNESS=r, DIFFUSE_MIX=m, ROUGHNESS_2=r, **UNUSED)
-        e["terms"] = ["single lobe (verified renders)"]
-        log(f"s={e['s']:g}: the verified renders keep the single-lobe proxy")
-    if fallback:
-        verify(table, setups, args, log)
-    names = " ".join(f"{n[:12]:>12}" for n in SETUPS)
+    with farm(args, log) as cluster:
+        setups, from_cache = render_setups(args, log, cluster)
+        table = fit(setups, args.knots, log)
+        if args.fit_only:
+            return 0
+        verify(table, setups, args, log, cluster)
+        # A knot keeps its incidence terms and second lobe only where the verified renders
+        # (not the blended images) show them lowering the mean error by TERM_GAIN; elsewhere
+        # it falls back to the single-lobe proxy, and the fallback is verified in turn.
+        fallback = [e for e in table if 0.0 < e["s"] < 1.0
+                    and e["mean_error_new"] > e["mean_error_old"] - TERM_GAIN]  # fmt: skip
+        for e in fallback:
+            r, m = single_lobe.roughness(e["s"]), single_lobe.diffuse_mix(e["s"])
+            e.update(ROUGHNESS=r, DIFFUSE_MIX=m, ROUGHNESS_2=r, **UNUSED)
+            e["terms"] = ["single lobe (verified renders)"]
+            log(f"s={e['s']:g}: the verified renders keep the single-lobe proxy")
+        if fallback:
+            verify(table, setups, args, log, cluster)
+    names = " ".join(f"{n[:12]:>12}" for n in args.setups)
     print("\nrelative error, single-lobe proxy / calibrated proxy / noise floor, per set-up")
     print(f"{'s':>5} {names} {'mean':>17} {'floor':>6}  terms kept")
     for e in table:
-        cells = " ".join(f"{e['error_old'][n]:5.1%}/{e['error_new'][n]:5.1%}" for n in SETUPS)
+        cells = " ".join(f"{e['error_old'][n]:5.1%}/{e['error_new'][n]:5.1%}" for n in args.setups)
         print(f"{e['s']:5.2f} {cells} {e['mean_error_old']:8.2%}/{e['mean_error_new']:7.2%} "
               f"{e['mean_noise_floor_new']:6.2%}  {', '.join(e.get('terms', []))}")  # fmt: skip
     elapsed = time.perf_counter() - start
     print(f"\n{elapsed / 60:.1f} min on {platform.processor() or platform.machine()}, "
           f"{os.cpu_count()} cores, Blender {bpy.app.version_string}")  # fmt: skip
+    paths = [args.json] if args.json else []
     if args.write:
         write_table(table)
-        os.makedirs(os.path.dirname(RESULTS_PATH), exist_ok=True)
-        with open(RESULTS_PATH, "w") as f:
-            json.dump(
-                {
-                    "size": args.size,
-                    "fast_lerp_samples": args.samples,
-                    "cycles_samples": args.cycles_samples,
-                    "bounces": BOUNCES,
-                    "setups": SETUPS,
-                    "roughness_grid": ROUGHNESS_GRID,
-                    "term_gain": TERM_GAIN,
-                    "minutes": elapsed / 60,
-                    "renders_from_cache": from_cache,
-                    "machine": f"{platform.machine()}, {os.cpu_count()} cores",
-                    "knots": table,
-                },
-                f,
-                indent=1,
-            )
-        print(f"wrote {TABLE_PATH}, {OSL_PATH}, {RESULTS_PATH}")
+        paths.append(RESULTS_PATH)
+    for path in paths:
+        os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+        with open(path, "w") as f:
+            json.dump(results(table, args, elapsed, from_cache), f, indent=1)
+    if paths:
+        print(f"wrote {', '.join(([TABLE_PATH, OSL_PATH] if args.write else []) + paths)}")
     return 0
 
 

@@ -134,6 +134,16 @@ def l1_distance(s: float, theta: float, terms, count: int, seed: int = 1) -> flo
     return smooth + sum(proxy.mirror)
 
 
+def nearest_ggx_roughness(s: float, theta: float, count: int = 20_000, seed: int = 1) -> float:
+    """The roughness of the one GGX lobe (unit albedo) nearest the lerp lobe at (s, theta_o)
+    in L1 (bounded scalar search over 0.02-1, the same random numbers at every roughness)."""
+    result = scipy.optimize.minimize_scalar(
+        lambda r: l1_distance(s, theta, [(1.0, "ggx", r)], count, seed),
+        bounds=(0.02, 1.0), method="bounded", options={"xatol": 0.005},
+    )  # fmt: skip
+    return float(result.x)
+
+
 HISTOGRAM_SIDE = 24  # square cells of 2 pi / 576 = 0.011 sr, about 6 degrees
 
 

@@ -82,7 +82,7 @@ def study(args) -> int:
     options = FarmOptions(blend="", frames=None, out="", scheduler=args.scheduler,
                           workers=args.workers, retries=args.retries)  # fmt: skip
     try:
-        results = run_commands(options, jobs, log=lambda text: print(text, flush=True))
+        results = run_commands(options, jobs, lambda text: print(text, flush=True), scenes)
     except FarmError as exc:
         print(f"fast_lerp farm: {exc}", file=sys.stderr)
         return 2 if isinstance(exc, FarmInputError) else 1

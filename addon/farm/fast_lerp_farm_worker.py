@@ -146,9 +146,10 @@ async def warm_up(part: dict) -> int:
     return service.process.pid
 
 
-def run_command(job: dict) -> bytes:
-    """Run one ``fast_lerp`` command (job: argv, package, root, blender, label) in this worker's
-    Blender process: a pickled service.CommandResult."""
+def run_job(job: dict) -> bytes:
+    """Run one study job in this worker's Blender process (job: label, package, root, blender,
+    and argv, a ``fast_lerp`` command, or call, a function): a pickled service.CommandResult or
+    the call's pickled value."""
     global _service
     _log("start", {"frame": job["label"], "index": 0})
     service = start_blender(job)

@@ -121,7 +121,8 @@ def _import_distributed():
 
 @contextlib.contextmanager
 def connect(options: FarmOptions, log):
-    """A Dask client of the scheduler, or of a new local cluster; yields (client, threads)."""
+    """A Dask client of the scheduler, or of a new local cluster, with at least one worker;
+    yields (client, kernel threads per worker) and logs the workers and the dashboard."""
     distributed = _import_distributed()
     import dask
 
@@ -133,6 +134,7 @@ def connect(options: FarmOptions, log):
                 f"cannot reach the Dask scheduler at {options.scheduler}: {exc}"
             ) from None
         try:
+            _log_workers(client, options, log)
             yield client, options.threads
         finally:
             client.close()
@@ -142,7 +144,7 @@ def connect(options: FarmOptions, log):
     threads = options.threads or max(1, cores // workers)
     # The scheduler is in this process: a task whose worker dies fails at once and the
     # client resubmits it (counted, reported), instead of the scheduler's silent reruns.
-    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}), _main_not_reimported():
         cluster = distributed.LocalCluster(
             n_workers=workers,
             threads_per_worker=1,
@@ -153,10 +155,29 @@ def connect(options: FarmOptions, log):
         )
         client = distributed.Client(cluster)
     try:
+        _log_workers(client, options, log)
         yield client, threads
     finally:
         client.close()
         cluster.close()
+
+
+@contextlib.contextmanager
+def _main_not_reimported():
+    """Start processes without the client's main module: multiprocessing's spawn imports it in
+    every child (a script such as ``python -m bench.calibrate``), where ``import bpy`` finds
+    Blender's scripts/modules/bpy on the inherited sys.path instead of the module and fails.
+    The workers need only their preload."""
+    main = sys.modules["__main__"]
+    saved = {
+        name: main.__dict__[name] for name in ("__spec__", "__file__") if name in main.__dict__
+    }
+    main.__spec__ = None
+    main.__dict__.pop("__file__", None)
+    try:
+        yield
+    finally:
+        main.__dict__.update(saved)
 
 
 def _blender_scene(options: FarmOptions):
@@ -247,15 +268,9 @@ def render_frames(options: FarmOptions, log=print, on_event=None) -> Summary:
 
     distributed = _import_distributed()
     with connect(options, log) as (client, threads):
-        summary.workers = _worker_count(client, options)
+        summary.workers = len(client.scheduler_info()["workers"])
         summary.dashboard = client.dashboard_link
-        log(f"fast_lerp farm: {summary.workers} workers, dashboard {summary.dashboard}")
-        missing = [w for w, ok in client.run(task.scene_present, blend).items() if not ok]
-        if missing:
-            raise FarmError(
-                f"scene {blend} is missing on worker {missing[0]}: put it on storage every "
-                "worker sees at the same path"
-            )
+        _check_scene(client, blend)
 
         def event(message):
             payload = message[1] if isinstance(message, tuple) else message
@@ -362,29 +377,50 @@ def scene_files(paths: list[str]) -> list[str]:
     return [os.path.abspath(p) for p in found]
 
 
-def run_commands(options: FarmOptions, jobs: list[tuple[str, list[str]]], log=print) -> list:
-    """Run one ``fast_lerp`` command per (label, argv) on the cluster, each in a worker's
-    Blender process, retried as render parts are; the service.CommandResults in order (None
-    for a job that failed every try, with its reason in ``failures``)."""
+def run_commands(options: FarmOptions, jobs: list[tuple[str, list[str]]], log=print,
+                 scenes=()) -> list:  # fmt: skip
+    """Run one ``fast_lerp`` command per (label, argv) on the cluster (run_jobs): the
+    service.CommandResults in order, a job that failed every try as its reason (a str)."""
+    return run_jobs(options, [(label, {"argv": argv}) for label, argv in jobs], log, scenes,
+                    noun="scenes")  # fmt: skip
+
+
+def run_calls(options: FarmOptions, calls: list[tuple[str, str, str, tuple]], log=print,
+              cluster=None) -> list:  # fmt: skip
+    """Call one function per (label, module, function, args) in the workers' Blender processes
+    (run_jobs), as ``function(*args, threads=...)`` with the worker's kernel threads: the
+    return values in order, a call that failed every try as its reason (a str)."""
+    jobs = [(label, {"call": (module, function), "args": tuple(args)})
+            for label, module, function, args in calls]  # fmt: skip
+    return run_jobs(options, jobs, log, cluster=cluster)
+
+
+def run_jobs(options: FarmOptions, jobs: list[tuple[str, dict]], log=print, scenes=(),
+             noun: str = "tasks", cluster=None) -> list:  # fmt: skip
+    """Run each (label, job) in a worker's Blender process (service.serve: ``argv``, a command,
+    or ``call``, a function), retried as render parts are, after checking that every worker
+    sees the ``scenes``; the unpickled results in order, a job that failed every try as its
+    reason (a str). ``cluster``: the (client, threads) of an open ``connect``, else one is
+    opened for these jobs."""
     distributed = _import_distributed()
     results: list = [None] * len(jobs)
     location = _addon_location()
-    with connect(options, log) as (client, _):
-        log(f"fast_lerp farm: {_worker_count(client, options)} workers, "
-            f"dashboard {client.dashboard_link}")  # fmt: skip
+    with contextlib.nullcontext(cluster) if cluster else connect(options, log) as (client, threads):
+        for scene in scenes:
+            _check_scene(client, scene)
         run_id = uuid.uuid4().hex[:8]
         attempts = [0] * len(jobs)
 
         def submit(i: int):
             attempts[i] += 1
-            job = {"label": jobs[i][0], "argv": jobs[i][1], "package": location[0],
+            job = {**jobs[i][1], "label": jobs[i][0], "threads": threads, "package": location[0],
                    "root": location[1], "blender": location[2]}  # fmt: skip
-            return client.submit(task.run_command, job, key=f"fast-lerp-{run_id}-{i}-"
+            return client.submit(task.run_job, job, key=f"fast-lerp-{run_id}-{i}-"
                                  f"{attempts[i]}", pure=False)  # fmt: skip
 
         futures = {submit(i): i for i in range(len(jobs))}
         pending = distributed.as_completed(list(futures))
-        progress = _Progress(len(jobs), sys.stderr, "scenes")
+        progress = _Progress(len(jobs), sys.stderr, noun)
         previous_handler = _ctrl_c_raises()
         try:
             for future in pending:
@@ -408,6 +444,21 @@ def run_commands(options: FarmOptions, jobs: list[tuple[str, list[str]]], log=pr
             if previous_handler is not None:
                 signal.signal(signal.SIGINT, previous_handler)
     return results
+
+
+def _check_scene(client, blend: str) -> None:
+    """FarmError unless every worker sees the .blend at ``blend``."""
+    missing = [w for w, ok in client.run(task.scene_present, blend).items() if not ok]
+    if missing:
+        raise FarmError(
+            f"scene {blend} is missing on worker {missing[0]}: put it on storage every "
+            "worker sees at the same path"
+        )
+
+
+def _log_workers(client, options: FarmOptions, log) -> None:
+    log(f"fast_lerp farm: {_worker_count(client, options)} workers, "
+        f"dashboard {client.dashboard_link}")  # fmt: skip
 
 
 def _worker_count(client, options: FarmOptions) -> int:

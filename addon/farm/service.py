@@ -5,7 +5,9 @@ on other threads, so each worker starts one of these processes (worker.py)
 and hands it the parts one at a time over a socket. This process opens the
 .blend afresh for every part, sets the frame, exports the evaluated scene
 (export/ reads the bpy data) and renders the range with
-``fastlerp_kernel.render(first_sample=...)``. It exits when its worker does.
+``fastlerp_kernel.render(first_sample=...)``. It also runs a study's jobs: a
+``fast_lerp`` command (farm check, farm compare) or a function call (the renders of
+bench/calibrate.py). It exits when its worker does.
 """
 
 from __future__ import annotations
@@ -102,6 +104,13 @@ def run_command(job: dict) -> CommandResult:
     return CommandResult(status, out.getvalue(), err.getvalue())
 
 
+def run_call(job: dict):
+    """Call ``job['call']`` = (module, function) with ``job['args']`` and the worker's kernel
+    ``threads`` in this process (a study's renders: bench/calibrate.py); its return value."""
+    module, function = job["call"]
+    return getattr(importlib.import_module(module), function)(*job["args"], threads=job["threads"])
+
+
 def _exit_with_parent() -> None:
     parent = os.getppid()
 
@@ -115,7 +124,8 @@ def _exit_with_parent() -> None:
 
 def serve(fd: int) -> None:
     """Say ('ready', pid), then answer parts from the socket ``fd`` until it closes:
-    ('ok', PartResult bytes) or ('error', exception type name, message)."""
+    ('ok', PartResult, CommandResult or a call's value, as bytes) or ('error', exception type
+    name, message)."""
     from multiprocessing.connection import Connection
 
     _exit_with_parent()
@@ -128,7 +138,12 @@ def serve(fd: int) -> None:
         except EOFError:
             return
         try:
-            work = run_command if "argv" in part else render_in_blender
+            if "argv" in part:
+                work = run_command
+            elif "call" in part:
+                work = run_call
+            else:
+                work = render_in_blender
             reply = ("ok", pickle.dumps(work(part)))
         except Exception as exc:  # reported to the worker, which raises it to the client
             traceback.print_exc(file=sys.stderr)
