@@ -7,6 +7,7 @@ same file: bit for bit for whole frames, to the merge's float32 rounding
 (fastlerp_kernel.merge.merge_relative_error) for frames split into sample ranges.
 """
 
+import json
 import os
 import re
 import signal
@@ -244,3 +245,153 @@ def test_ctrl_c_cancels_and_leaves_only_complete_frames(animation):
     assert len(written) < len(FRAMES), written
     assert all(name.endswith(".exr") and not name.startswith(".") for name in written), written
     assert all(read_exr(out / name).max() > 0 for name in written)
+
+
+TIMING = ("seconds", "speedup", "extrapolated", "minutes")  # keys of the timing columns
+
+
+def flatten(report, path="") -> dict:
+    """{dotted path: leaf} of a JSON report, without the TIMING keys."""
+    if isinstance(report, dict):
+        items = [(k, v) for k, v in report.items() if not any(t in k for t in TIMING)]
+    elif isinstance(report, list):
+        items = list(enumerate(report))
+    else:
+        return {path: report}
+    out = {}
+    for key, value in items:
+        out.update(flatten(value, f"{path}.{key}"))
+    return out
+
+
+def assert_same_report(farm: dict, one: dict) -> None:
+    """The reports have the same keys and values apart from the timing columns; numbers to
+    1e-6 relative (a scene's smooth normals may differ in the last bit between two processes
+    that open it, Blender computes them in parallel), the rest exactly."""
+    farm, one = flatten(farm), flatten(one)
+    assert sorted(farm) == sorted(one)
+    for key, value in one.items():
+        if isinstance(value, float):
+            assert farm[key] == pytest.approx(value, rel=1e-6, abs=1e-12), key
+        else:
+            assert farm[key] == value, key
+
+
+def test_farm_compare_of_a_list_reports_what_one_machine_compares_report(animation):
+    """Two scenes (the animation at frames 1 and 4) compared on one machine and by ``farm
+    compare`` on two workers: each report.json and each printed summary is the one-machine
+    one, apart from the timing columns (seconds and speed-ups)."""
+    tmp, blend, _ = animation
+    scenes = tmp / "compare_scenes"
+    scenes.mkdir()
+    for frame, name in ((1, "a"), (4, "b")):
+        bpy.ops.wm.open_mainfile(filepath=str(blend))
+        bpy.context.scene.frame_set(frame)
+        bpy.ops.wm.save_as_mainfile(filepath=str(scenes / f"{name}.blend"), copy=True)
+    options = ["--samples", "4,8", "--reference-samples", "16", "--cycles-seeds", "2",
+               "--no-kernel-ggx"]  # fmt: skip
+    calls = [["compare", str(scenes / f"{s}.blend"), "--out", str(tmp / "one" / s), *options]
+             for s in "ab"]  # fmt: skip
+    script = (
+        "import addon; addon.register()\n"
+        "from addon import cli\n"
+        f"for call in {calls!r}: assert cli.run(call) == 0\n"
+    )
+    env = dict(os.environ, HOME=str(tmp / "home"), PYTHONPATH=ROOT)
+    one = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=240, env=env)  # fmt: skip
+    assert one.returncode == 0, one.stderr[-2000:]
+    farm = run(tmp, "farm", "compare", str(scenes / "a.blend"), str(scenes / "b.blend"),
+               "--out", str(tmp / "farm"), "--workers", "2", f"--args={' '.join(options)}")  # fmt: skip
+    assert farm.returncode == 0, farm.stderr[-3000:]
+    assert "2 workers" in farm.stdout
+
+    def summaries(text):
+        """The relative errors printed, the speed-ups cut off."""
+        lines = [line for line in text.splitlines()
+                 if re.match(r"fast_lerp compare: .*relative error", line)]  # fmt: skip
+        return [re.sub(r"(, speed-up |, [\d.]+x / ).*$", "", line) for line in lines]
+
+    assert summaries(farm.stdout) == summaries(one.stdout)
+    assert len(summaries(one.stdout)) == 6  # the image and two materials, for each scene
+    for s in "ab":
+        with (
+            open(tmp / "farm" / s / "report.json") as f,
+            open(tmp / "one" / s / "report.json") as g,
+        ):
+            farm_report, one_report = json.load(f), json.load(g)
+        assert_same_report(farm_report, one_report)
+        assert farm_report["image"]["relative_error"] == one_report["image"]["relative_error"]
+
+
+def test_a_scene_missing_on_a_worker_is_one_clear_line(animation):
+    """A scheduler and a worker started as README's cluster commands start them, the worker in
+    another folder; the scene is named /proc/self/cwd/anim.blend, a file in each process's own
+    working folder: the client (in the scene's folder) sees it, the worker does not. ``farm
+    render`` and ``farm check`` stop with one line naming the scene and the worker."""
+    tmp, blend, _ = animation
+    preload = os.path.join(ROOT, "addon", "farm", "fast_lerp_farm_worker.py")
+    dask = os.path.join(os.path.dirname(sys.executable), "dask")
+    elsewhere, address_file = tmp / "elsewhere", tmp / "scheduler.json"
+    elsewhere.mkdir()
+    common = ["--scheduler-file", str(address_file), "--preload", preload]
+    env = dict(os.environ, HOME=str(tmp / "home"))
+    scheduler = subprocess.Popen([dask, "scheduler", "--port", "0", "--dashboard-address", ":0",
+                                  *common], cwd=elsewhere, env=env, stderr=subprocess.DEVNULL)  # fmt: skip
+    worker = None
+    try:
+        deadline = time.monotonic() + 60
+        while not address_file.exists() and time.monotonic() < deadline:
+            time.sleep(0.2)
+        worker = subprocess.Popen([dask, "worker", "--nworkers", "1", "--nthreads", "1", *common],
+                                  cwd=elsewhere, env=env, stderr=subprocess.DEVNULL)  # fmt: skip
+        import distributed
+
+        with distributed.Client(scheduler_file=str(address_file), timeout="60s") as client:
+            client.wait_for_workers(1, timeout=60)
+        with open(address_file) as f:
+            address = json.load(f)["address"]
+        scene = f"/proc/self/cwd/{blend.name}"
+        for args in (["render", scene, "--out", str(tmp / "missing" / "####.exr")],
+                     ["check", scene, "--references", str(tmp / "missing_refs")]):  # fmt: skip
+            done = run(tmp, "farm", *args, "--scheduler", address, cwd=blend.parent)
+            assert done.returncode == 1, done.stderr[-3000:]
+            assert re.fullmatch(
+                rf"fast_lerp farm: scene {scene} is missing on worker tcp://\S+: put it on "
+                r"storage every worker sees at the same path\n",
+                done.stderr,
+            ), done.stderr
+        assert not (tmp / "missing").exists()
+    finally:
+        for process in (worker, scheduler):
+            if process is not None:
+                process.terminate()
+                process.wait(timeout=30)
+
+
+def calibrate(tmp, name: str, *farm) -> tuple[dict, list[str], str]:
+    """A tiny bench/calibrate.py run: (its results, its printed table, its log)."""
+    path = tmp / f"{name}.json"
+    command = [sys.executable, "-m", "bench.calibrate", "--size", "8", "--samples", "16",
+               "--cycles-samples", "8", "--knots", "0,0.5,1", "--setups", "small point light",
+               "--json", str(path), *farm]  # fmt: skip
+    env = dict(os.environ, HOME=str(tmp / "home"), PYTHONPATH=ROOT)
+    done = subprocess.run(command, capture_output=True, text=True, timeout=300, env=env, cwd=ROOT)
+    assert done.returncode == 0, done.stderr[-3000:]
+    with open(path) as f:
+        results = json.load(f)
+    table = done.stdout.split("per set-up\n", 1)[1].split("\n\n", 1)[0].splitlines()
+    return results, table, done.stdout + done.stderr
+
+
+def test_calibration_on_two_workers_equals_the_one_process_calibration(tmp_path):
+    """bench/calibrate.py with --workers 2 renders its set-ups as farm tasks (chunks of each
+    set-up's renders, each in a fresh scene of a worker's Blender process); the fit, the
+    verification, the table printed and the results file are the one-process run's, apart
+    from the minutes."""
+    one, one_table, _ = calibrate(tmp_path, "one")
+    farm, farm_table, log = calibrate(tmp_path, "farm", "--workers", "2")
+    assert "2 workers" in log and re.search(r"\d+ render tasks on the farm", log), log
+    assert farm_table == one_table and len(one_table) == 4, (farm_table, one_table)
+    assert_same_report(farm, one)
+    assert [e.get("terms") for e in farm["knots"]] == [e.get("terms") for e in one["knots"]]
