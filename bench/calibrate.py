@@ -1,23 +1,30 @@
-"""Fit the Cycles proxy of the Fast Lerp node, roughness r(s) and diffuse mix m(s), on renders.
+"""Fit the Cycles proxy of the Fast Lerp node (addon/calibration.py: a diffuse and two
+Multiscatter GGX lobes whose weights follow the incidence) to FAST_LERP on renders.
 
-Method (README, "Calibration"): a sphere on a dark floor is rendered under three
-lighting set-ups (the world alone, a large area light, a small area light), which
-between them show the surface at every angle of incidence. FAST_LERP renders the
-sphere at each smoothness knot s; Cycles renders it once per roughness of a grid
-with a Multiscatter GGX Glossy BSDF and once with a Diffuse BSDF. Cycles is linear
-in a Mix Shader's factor, so the proxy (1 - m) Glossy(r) + m Diffuse is a blend of
-those images, and its image for a roughness between two grid values is
-interpolated linearly. For each s, (r, m) minimises the mean over the set-ups of
-the paper's relative error sum|FAST_LERP - Cycles| / sum|Cycles| over the sphere's
-pixels (weighted by coverage). m is kept only where it lowers that error by more
-than MIX_GAIN; otherwise the proxy is a pure Glossy BSDF. Finally Cycles renders
-the fitted proxy itself at every s (two seeds, for its noise) and the residual
-error printed and stored is measured on those renders, beside the noise floor.
+Method (README, "Calibration"): a sphere on a dark floor is rendered under the lighting
+set-ups of SETUPS, which between them show the surface at every angle of incidence.
+FAST_LERP renders the sphere at each smoothness knot s; Cycles renders it once per
+roughness of a grid with a Multiscatter GGX Glossy BSDF, once with a Diffuse BSDF and
+once with an emission of N . Incoming (each pixel's incidence). Cycles is linear in a
+Mix Shader's factor, so any proxy's image is the per-pixel blend of those images with
+its weights at that pixel's incidence (between grid roughnesses the Glossy image is
+interpolated linearly). For each s the proxy's columns minimise the mean over the
+set-ups of the paper's relative error sum|FAST_LERP - Cycles| / sum|Cycles| over the
+sphere's pixels (weighted by coverage), in the stages of STAGES, each kept only where it
+lowers that error by TERM_GAIN. Finally Cycles renders the Fast Lerp node with the
+fitted table and the single-lobe proxy at every s (two seeds, for its noise); the
+residuals printed and stored are measured on those renders, beside the noise floor.
+
+Every lobe's roughness is at least roughness_floor(s), that of the GGX lobe nearest the
+lerp lobe at normal incidence (or the single-lobe proxy's where that is sharper).
 
 Usage (bpy module, HOME in a temporary folder):
     HOME=$(mktemp -d) .venv/bin/python -m bench.calibrate [--write] [--cache DIR]
+        [--workers N | --scheduler tcp://HOST:8786] [--knots 0,0.5,1] [--setups world,sun]
 --write rewrites addon/calibration_table.py, the table block of osl/fast_lerp.osl and
-bench/results/calibration.json. About 12 minutes on the 2-core development machine.
+bench/results/calibration.json (--json PATH writes the results elsewhere). --workers and
+--scheduler render on the farm's Dask cluster (README, Render farm); by default the
+renders run in this process. About 12 minutes on the 2-core development machine.
 """
 
 from __future__ import annotations
