@@ -353,7 +353,7 @@ def clipped(params: dict, floor: float = 0.0) -> dict:
 def roughness_floor(s: float) -> float:
     """The least roughness of the proxy's lobes: that of the GGX lobe nearest the lerp lobe at
     normal incidence (bench/lobe_distance.py, L1), or the single-lobe proxy's where that is
-    sharper (s >= 0.85, where a 96-pixel standard scene showed it close). Without it the fit
+    sharper (s <= 0.4 and s >= 0.8 with this table's single lobe). Without it the fit
     on 24-pixel images made the second lobe a near-mirror (roughness 0-0.06), which a pixel
     spanning several degrees of normals cannot tell from the lerp lobe's spike but a larger
     image shows as sharp reflections the lerp lobe does not have (README, Calibration)."""
