@@ -68,7 +68,7 @@ fl_embed_shader(parity)
 fl_embed_shader(render)
 
 nanobind_add_module(_core NB_STATIC src/sampling_module.cpp src/render_module.cpp src/render.cpp
-  src/bvh_build.cpp src/light_tree.cpp src/light_module.cpp src/vulkan/vk_runtime.cpp src/vulkan/vk_render.cpp src/vulkan/vk_bindings.cpp
+  src/bvh_build.cpp src/light_tree.cpp src/light_module.cpp src/measured_module.cpp src/vulkan/vk_runtime.cpp src/vulkan/vk_render.cpp src/vulkan/vk_bindings.cpp
   ${FL_SHADER_INCS})
 find_package(Threads REQUIRED)
 target_link_libraries(_core PRIVATE Threads::Threads)

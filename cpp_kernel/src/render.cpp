@@ -202,6 +202,10 @@ PreparedScene prepare_scene(const SceneInput &in, int threads) {
       if (ref != FL_NO_TEXTURE && ref >= s.texture_refs.size())
         throw std::invalid_argument("material " + std::to_string(i) + ": texture input " +
                                     std::to_string(ref) + " out of range");
+    if (m.type == FL_MATERIAL_MEASURED &&
+        uint64_t(m.table) + FL_MEASURED_FLOATS > in.measured.size())
+      throw std::invalid_argument("material " + std::to_string(i) +
+                                  ": measured BRDF outside the measured pool");
     if ((m.type == FL_MATERIAL_MIX || m.type == FL_MATERIAL_ADD) &&
         (m.child_a >= s.materials.size() || m.child_b >= s.materials.size()))
       throw std::invalid_argument("material " + std::to_string(i) + ": child out of range");
@@ -210,6 +214,8 @@ PreparedScene prepare_scene(const SceneInput &in, int threads) {
   if (s.texture_refs.empty()) s.texture_refs.push_back(TextureRef{});
   if (s.texture_images.empty()) s.texture_images.push_back(TextureImage{});
   if (s.texels.empty()) s.texels.push_back(0u);
+  s.measured = in.measured;
+  if (s.measured.empty()) s.measured.push_back(0.0f);
   for (size_t i = 0; i < in.tri_count; ++i) {
     if (in.tri_material[i] >= s.materials.size())
       throw std::invalid_argument("triangle " + std::to_string(i) + ": material index " +
@@ -296,7 +302,7 @@ KernelGlobals kernel_globals(const PreparedScene &s, const FrameParams &frame) {
       s.nodes.data(),          s.tri_verts.data(), s.tri_normals.data(), s.tri_material.data(),
       s.materials.data(),      s.lights.data(),    s.light_cdf.data(),   frame,
       s.light_tree.data(),     s.tri_light.data(), s.tri_uvs.data(),     s.texture_refs.data(),
-      s.texture_images.data(), s.texels.data()};
+      s.texture_images.data(), s.texels.data(),    s.measured.data()};
 }
 
 uint32_t adaptive_pass_end(const AdaptiveSettings &a, uint32_t begin, uint32_t end) {

@@ -25,7 +25,8 @@ struct SceneInput {
   std::vector<TextureRef> texture_refs;
   std::vector<TextureImage> texture_images;
   std::vector<uint32_t> texels;
-  std::vector<Light> lights;  // analytic lights, world, suns (any order)
+  std::vector<float> measured;  // measured BRDFs' blocks (measured.h)
+  std::vector<Light> lights;    // analytic lights, world, suns (any order)
 };
 
 struct PreparedScene {
@@ -42,6 +43,7 @@ struct PreparedScene {
   std::vector<TextureRef> texture_refs;
   std::vector<TextureImage> texture_images;
   std::vector<uint32_t> texels;
+  std::vector<float> measured;  // measured.h's pool
   float light_total = 0.0f;
   uint32_t infinite_light_count = 0;  // lights [0, n): suns, the world
   uint32_t analytic_light_count = 0;  // lights before the emissive triangles

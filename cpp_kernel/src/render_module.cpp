@@ -48,7 +48,7 @@ PyScene *make_scene(const In<float> &corners, const In<float> &normals, const In
                     const In<uint32_t> &tri_material, const In<uint8_t> &materials,
                     const In<uint8_t> &lights, const In<float> &uvs, const In<uint32_t> &has_uvs,
                     const In<uint8_t> &texture_refs, const In<uint8_t> &texture_images,
-                    const In<uint32_t> &texels, int threads) {
+                    const In<uint32_t> &texels, const In<float> &measured, int threads) {
   size_t n = tri_material.size();
   if (corners.size() != 9 * n) throw nb::value_error("corners must hold 9 floats per triangle");
   if (smooth.size() != n) throw nb::value_error("smooth must hold one flag per triangle");
@@ -67,6 +67,7 @@ PyScene *make_scene(const In<float> &corners, const In<float> &normals, const In
   in.texture_refs = from_bytes<TextureRef>(texture_refs, "texture_refs");
   in.texture_images = from_bytes<TextureImage>(texture_images, "texture_images");
   in.texels.assign(texels.data(), texels.data() + texels.size());
+  in.measured.assign(measured.data(), measured.data() + measured.size());
   in.materials = from_bytes<Material>(materials, "materials");
   in.lights = from_bytes<Light>(lights, "lights");
   auto *out = new PyScene();
@@ -266,6 +267,8 @@ void bind_render(nb::module_ &m) {
                             s.scene.texture_images.size() * sizeof(TextureImage) +
                             s.scene.texture_refs.size() * sizeof(TextureRef);
                    })
+      .def_prop_ro("measured_bytes",
+                   [](const PyScene &s) { return s.scene.measured.size() * sizeof(float); })
       .def_prop_ro("build_seconds", [](const PyScene &s) { return s.scene.build_seconds; })
       .def("light_pmfs", &light_pmfs, nb::arg("frame"), nb::arg("x"), nb::arg("n"))
       .def("light_picks", &light_picks, nb::arg("frame"), nb::arg("x"), nb::arg("n"), nb::arg("u"))
@@ -279,7 +282,7 @@ void bind_render(nb::module_ &m) {
   m.def("prepare_scene", &make_scene, nb::arg("corners"), nb::arg("normals"), nb::arg("smooth"),
         nb::arg("tri_material"), nb::arg("materials"), nb::arg("lights"), nb::arg("uvs"),
         nb::arg("has_uvs"), nb::arg("texture_refs"), nb::arg("texture_images"), nb::arg("texels"),
-        nb::arg("threads"), nb::rv_policy::take_ownership);
+        nb::arg("measured"), nb::arg("threads"), nb::rv_policy::take_ownership);
   // layout.h's shared structs: {name: (size, [(field, offset, kind, count)])},
   // the source of the Python packing's dtypes (fastlerp_kernel/layout.py).
   m.def("layouts", [] {

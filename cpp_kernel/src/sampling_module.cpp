@@ -137,6 +137,7 @@ nb::ndarray<nb::numpy, uint32_t> sobol_points(int64_t count) {
 void bind_render(nb::module_ &m);
 void bind_vulkan(nb::module_ &m);
 void bind_lights(nb::module_ &m);
+void bind_measured(nb::module_ &m);
 
 NB_MODULE(_core, m) {
   m.doc() = "Fast Lerp kernel: shared sampling functions (see fastlerp_kernel).";
@@ -173,5 +174,6 @@ NB_MODULE(_core, m) {
   m.def("sobol_points", &sobol_points, nb::arg("count"));
   bind_render(m);
   bind_lights(m);
+  bind_measured(m);
   bind_vulkan(m);
 }

@@ -263,27 +263,29 @@ FL_FN PathSample path_trace(FL_KG_DECL uint px, uint py, uint sample_index) {
       LightSample ls = light_sample(FL_KG xo, n, vec3(ul.pick, ul.position.x, ul.position.y));
       if (ls.valid && dot(ls.wi, ng) > 0.0f) {
         vec3 wi_l = vec3(dot(ls.wi, t), dot(ls.wi, bt), dot(ls.wi, n));
-        float f = material_eval(m, wo_l, wi_l, ul.lerp_jitter) *
+        float f = material_eval(FL_KG m, wo_l, wi_l, ul.lerp_jitter) *
                   bump_shadowing(sp, n, ls.wi, diffuse, true);
         if (f > 0.0f) {
           float dist = ls.dist < FL_FLT_MAX ? ls.dist * 0.9999f : FL_FLT_MAX;
           Hit shadow = scene_intersect(FL_KG xo, ls.wi, 0.0f, dist, true);
           ps.rays++;
           if (shadow.prim == FL_NO_HIT) {
-            float w = ls.delta ? 1.0f : fl_mis_power(ls.pdf, material_mis_pdf(m, wo_l, wi_l));
-            ps.radiance = ps.radiance + fl_clamp_light(FL_KG throughput * m.color * ls.radiance *
-                                                           (f * w / ls.pdf),
-                                                       bounce == 0u);
+            float w = ls.delta ? 1.0f : fl_mis_power(ls.pdf, material_mis_pdf(FL_KG m, wo_l, wi_l));
+            ps.radiance = ps.radiance +
+                          fl_clamp_light(FL_KG throughput * material_color(FL_KG m, wo_l, wi_l) *
+                                             ls.radiance * (f * w / ls.pdf),
+                                         bounce == 0u);
           }
         }
       }
     }
 
-    BsdfSample bs = material_sample(m, wo_l, ub.bsdf);
+    BsdfSample bs = material_sample(FL_KG m, wo_l, ub.bsdf);
     if (bs.flags == FL_SAMPLE_ABSORBED || !(bs.weight > 0.0f)) break;
     vec3 wi = normalize(t * bs.wi.x + bt * bs.wi.y + n * bs.wi.z);
     if (dot(wi, ng) <= 0.0f) break; /* below the true surface: absorbed */
-    throughput = throughput * m.color * (bs.weight * bump_shadowing(sp, n, wi, diffuse, false));
+    throughput = throughput * material_color(FL_KG m, wo_l, bs.wi) *
+                 (bs.weight * bump_shadowing(sp, n, wi, diffuse, false));
     /* Cycles' glossy label is our specular lobes; Fast Lerp at s = 0 is diffuse. */
     if (material_is_specular(m))
       glossy_bounces++;
@@ -291,7 +293,7 @@ FL_FN PathSample path_trace(FL_KG_DECL uint px, uint py, uint sample_index) {
       diffuse_bounces++;
     use_mis = (bs.flags & FL_SAMPLE_DELTA) == 0u;
     /* Only MIS reads it: the paper's mode never pays for the lerp density. */
-    bsdf_pdf = (use_mis && nee) ? material_mis_pdf(m, wo_l, bs.wi) : 0.0f;
+    bsdf_pdf = (use_mis && nee) ? material_mis_pdf(FL_KG m, wo_l, bs.wi) : 0.0f;
     prev_n = n;
 
     if (bounce >= FL_RR_START_BOUNCE) {

@@ -36,7 +36,8 @@
 #define FL_BINDING_TEXTURE_IMAGES 14
 #define FL_BINDING_TEXELS 15
 #define FL_BINDING_CONVERGED 16 /* uint per window pixel: adaptive sampling stopped it */
-#define FL_RENDER_BINDING_COUNT 17
+#define FL_BINDING_MEASURED 17  /* float pool of measured BRDFs (measured.h) */
+#define FL_RENDER_BINDING_COUNT 18
 
 /* render.comp: a workgroup renders one FL_RENDER_TILE^2 tile of the pixel
  * window for one accumulation slot (RenderPush). */
@@ -146,7 +147,8 @@ FL_DECLARE_STRUCT(TriUVs, FL_TRI_UVS_FIELDS)
  * is used) or the TextureRef whose value replaces it at a shading point;
  * normal_tex is a tangent-space normal map (Blender's Normal Map node) of
  * strength normal_strength, or FL_NO_TEXTURE. A MIX or ADD material combines
- * the materials child_a and child_b (materials.h). */
+ * the materials child_a and child_b (materials.h). A MEASURED material's BRDF
+ * is the block at word `table` of the measured pool (measured.h). */
 #define FL_MATERIAL_FIELDS(X, S) \
   X(S, vec3, color)              \
   X(S, uint, type)               \
@@ -158,7 +160,7 @@ FL_DECLARE_STRUCT(TriUVs, FL_TRI_UVS_FIELDS)
   X(S, float, normal_strength)   \
   X(S, uint, child_a)            \
   X(S, uint, child_b)            \
-  X(S, uint, reserved0)          \
+  X(S, uint, table)              \
   X(S, uint, reserved1)
 FL_DECLARE_STRUCT(Material, FL_MATERIAL_FIELDS)
 
@@ -421,6 +423,7 @@ struct KernelGlobals {
   const TextureRef *texture_refs;
   const TextureImage *texture_images;
   const uint *texels;
+  const float *measured; /* measured.h's pool */
 };
 }  // namespace fastlerp
 #define FL_KG_DECL const KernelGlobals &kg,
@@ -485,6 +488,9 @@ layout(std430, set = 0, binding = FL_BINDING_COUNTERS) restrict buffer Counters 
 };
 layout(std430, set = 0, binding = FL_BINDING_CONVERGED) restrict readonly buffer Converged {
   uint converged[];
+};
+layout(std430, set = 0, binding = FL_BINDING_MEASURED) restrict readonly buffer Measured {
+  float measured[];
 };
 #endif
 

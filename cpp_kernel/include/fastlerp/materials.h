@@ -14,6 +14,7 @@
 #include "bsdf.h"
 #include "common.h"
 #include "layout.h"
+#include "measured.h"
 #include "textures.h"
 
 #define FL_MATERIAL_DIFFUSE 0u  /* Lambertian: the paper's s = 0 */
@@ -22,13 +23,15 @@
 #define FL_MATERIAL_EMISSION 3u /* emits only */
 #define FL_MATERIAL_MIX 4u      /* Mix Shader: (1 - f) child_a + f child_b, f = param */
 #define FL_MATERIAL_ADD 5u      /* Add Shader: child_a + child_b */
+#define FL_MATERIAL_MEASURED 6u /* a MERL table (measured.h) times the colour */
 #define FL_MATERIAL_KINDS(X)        \
   X(FL_MATERIAL_DIFFUSE, diffuse)   \
   X(FL_MATERIAL_LERP, lerp)         \
   X(FL_MATERIAL_GGX, ggx)           \
   X(FL_MATERIAL_EMISSION, emission) \
   X(FL_MATERIAL_MIX, mix)           \
-  X(FL_MATERIAL_ADD, add)
+  X(FL_MATERIAL_ADD, add)           \
+  X(FL_MATERIAL_MEASURED, measured)
 /* Deepest MIX / ADD nesting resolved (materials.py checks it). */
 #define FL_MATERIAL_MAX_DEPTH 32u
 
@@ -47,6 +50,7 @@ struct MaterialParams {
   uint normal_tex; /* the leaf's normal map (FL_NO_TEXTURE: none) */
   float normal_strength;
   float u_rest; /* the selection uniform, remapped to a fresh one */
+  uint table;   /* MEASURED: its block in the measured pool */
 };
 
 /* The parameters of material m at texture coordinates uv: each input its
@@ -89,12 +93,13 @@ FL_FN MaterialParams material_resolve(FL_KG_DECL Material m, vec2 uv, float u) {
   mp.normal_tex = m.normal_tex;
   mp.normal_strength = m.normal_strength;
   mp.u_rest = u;
+  mp.table = m.table;
   return mp;
 }
 
 /* f * cos(theta_i) at local directions (achromatic; for LERP an unbiased
  * estimate when jitter is uniform in [0, 1)). */
-FL_FN float material_eval(MaterialParams m, vec3 wo, vec3 wi, float jitter) {
+FL_FN float material_eval(FL_KG_DECL MaterialParams m, vec3 wo, vec3 wi, float jitter) {
   switch (m.kind) {
     case FL_MATERIAL_DIFFUSE:
       return bsdf_cosine_pdf(wi);
@@ -102,13 +107,15 @@ FL_FN float material_eval(MaterialParams m, vec3 wo, vec3 wi, float jitter) {
       return bsdf_lerp_pdf_n(wo, wi, m.param, FL_LERP_ESTIMATE_NODES, jitter);
     case FL_MATERIAL_GGX:
       return bsdf_ggx_eval(wo, wi, m.param);
+    case FL_MATERIAL_MEASURED:
+      return measured_eval(FL_KG m.table, wo, wi);
     default:
       return 0.0f;
   }
 }
 
 /* Density per steradian that the MIS weights use for material_sample. */
-FL_FN float material_mis_pdf(MaterialParams m, vec3 wo, vec3 wi) {
+FL_FN float material_mis_pdf(FL_KG_DECL MaterialParams m, vec3 wo, vec3 wi) {
   switch (m.kind) {
     case FL_MATERIAL_DIFFUSE:
       return bsdf_cosine_pdf(wi);
@@ -116,6 +123,8 @@ FL_FN float material_mis_pdf(MaterialParams m, vec3 wo, vec3 wi) {
       return bsdf_lerp_pdf_n(wo, wi, m.param, FL_LERP_PROXY_NODES, 0.5f);
     case FL_MATERIAL_GGX:
       return bsdf_ggx_pdf(wo, wi, m.param);
+    case FL_MATERIAL_MEASURED:
+      return measured_pdf(FL_KG m.table, wo, wi);
     default:
       return 0.0f;
   }
@@ -127,7 +136,7 @@ FL_FN float material_mis_pdf(MaterialParams m, vec3 wo, vec3 wi) {
  * Fast Lerp gives u.x to its lobe weight (its third uniform), which decides
  * how near the mirror a sample falls: on the standard scene that cut the
  * lobe's variance by 39-46% at s = 0.3-0.5 and 19% at s = 0.95 against u.z. */
-FL_FN BsdfSample material_sample(MaterialParams m, vec3 wo, vec3 u) {
+FL_FN BsdfSample material_sample(FL_KG_DECL MaterialParams m, vec3 wo, vec3 u) {
   BsdfSample bs;
   switch (m.kind) {
     case FL_MATERIAL_DIFFUSE:
@@ -142,6 +151,9 @@ FL_FN BsdfSample material_sample(MaterialParams m, vec3 wo, vec3 u) {
     case FL_MATERIAL_GGX:
       bs = bsdf_ggx_sample(wo, m.param, vec2(u.x, u.y));
       break;
+    case FL_MATERIAL_MEASURED:
+      bs = measured_sample(FL_KG m.table, wo, u);
+      break;
     default:
       bs.wi = vec3(0.0f, 0.0f, 1.0f);
       bs.pdf = 0.0f;
@@ -150,6 +162,13 @@ FL_FN BsdfSample material_sample(MaterialParams m, vec3 wo, vec3 u) {
       break;
   }
   return bs;
+}
+
+/* The colour that multiplies material_eval and a sample's weight at (wo, wi):
+ * the material's, times the table's chromaticity for MEASURED. */
+FL_FN vec3 material_color(FL_KG_DECL MaterialParams m, vec3 wo, vec3 wi) {
+  if (m.kind == FL_MATERIAL_MEASURED) return m.color * measured_color(FL_KG m.table, wo, wi);
+  return m.color;
 }
 
 /* Whether the lobe is a Dirac delta (no NEE possible). */
@@ -161,7 +180,8 @@ FL_FN bool material_is_delta(MaterialParams m) {
 /* Whether the lobe reflects around the mirror direction (the shading
  * normal is then kept valid for specular reflection). */
 FL_FN bool material_is_specular(MaterialParams m) {
-  return m.kind == FL_MATERIAL_GGX || (m.kind == FL_MATERIAL_LERP && m.param > 0.0f);
+  return m.kind == FL_MATERIAL_GGX || m.kind == FL_MATERIAL_MEASURED ||
+         (m.kind == FL_MATERIAL_LERP && m.param > 0.0f);
 }
 
 /* Whether the material reflects at all (EMISSION ends the path). */

@@ -11,12 +11,13 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _core
+from . import _core, merl
 from ._checks import choice, rgb, text
 from ._checks import real as number
 from .layout import dtype
@@ -32,6 +33,7 @@ class Kind:
     emission: Callable[[dict], list] | None = None  # replaces the "emission" key
     textured: bool = True  # color and the param may be texture inputs
     children: bool = False  # a node over the materials "a" and "b" (no colour)
+    brdf: bool = False  # a measured BRDF ("brdf": a merl.MerlBRDF or a MERL file's path)
 
 
 KINDS = {
@@ -47,6 +49,8 @@ KINDS = {
     # Mix Shader: (1 - factor) a + factor b; Add Shader: a + b (materials.h)
     "mix": Kind({"factor": (0.5, 0.0, 1.0)}, param=lambda m: m["factor"], children=True),
     "add": Kind(children=True),
+    # a MERL table times the colour (measured.h); the colour may be a texture
+    "measured": Kind(brdf=True),
 }
 MAX_DEPTH = 32  # materials.h FL_MATERIAL_MAX_DEPTH
 MATERIAL_TYPES = tuple(KINDS)
@@ -123,7 +127,9 @@ def check_material(where: str, m: dict, depth: int = 0) -> dict:
                 f"{where}: a textured mix factor over an emitting shader is not supported"
             )
         return out
-    color = m.get("color", [0.8, 0.8, 0.8])
+    if row.brdf:
+        out["brdf"] = merl.as_brdf(f"{where}.brdf", m.get("brdf"))
+    color = m.get("color", [0.8, 0.8, 0.8] if not row.brdf else [1.0, 1.0, 1.0])
     out["color"] = _input(f"{where}.color", color, row, lambda v: rgb(where, v), "rgb")
     if "emission" in m:
         out["emission"] = rgb(f"{where}.emission", m["emission"])
@@ -177,11 +183,51 @@ def _texture_ref(t: dict) -> np.ndarray:
     return ref
 
 
+def measured_brdfs(materials: list[dict]) -> list:
+    """The distinct measured BRDFs of checked materials (children included), in the
+    order of their blocks in the measured pool."""
+    found = {}
+
+    def walk(m):
+        if "brdf" in m:
+            found.setdefault(id(m["brdf"]), m["brdf"])
+        for child in ("a", "b"):
+            if child in m:
+                walk(m[child])
+
+    for m in materials:
+        walk(m)
+    return list(found.values())
+
+
+def pack_measured(materials: list[dict]) -> np.ndarray:
+    """The measured pool (measured.h): the blocks of measured_brdfs, float32."""
+    blocks = [b.block() for b in measured_brdfs(materials)]
+    return np.concatenate(blocks) if blocks else np.zeros(0, np.float32)
+
+
+def material_json(m: dict) -> dict:
+    """A checked material as the scene file holds it: a measured BRDF by its file's
+    absolute path (a table made in memory must be written with merl.write first)."""
+    out = {k: material_json(v) if k in ("a", "b") else v for k, v in m.items()}
+    if "brdf" in out and not isinstance(out["brdf"], str):
+        if out["brdf"].path is None:
+            raise ValueError(
+                "a measured material whose BRDF was made in memory cannot be saved: "
+                "write it with fastlerp_kernel.merl.write and give the file's path"
+            )
+        out["brdf"] = out["brdf"].path
+    if isinstance(out.get("brdf"), str):
+        out["brdf"] = os.path.abspath(out["brdf"])
+    return out
+
+
 def pack_materials(materials: list[dict]) -> tuple[np.ndarray, np.ndarray]:
     """The Material structs of checked materials (one grey diffuse for none; a mix's
     children follow the top-level materials) and the TextureRef structs their
     texture inputs index."""
     rows, refs = [], []
+    blocks = {id(b): i for i, b in enumerate(measured_brdfs(materials))}
 
     def new_row() -> int:
         row = np.zeros((), dtype("Material"))
@@ -209,6 +255,8 @@ def pack_materials(materials: list[dict]) -> tuple[np.ndarray, np.ndarray]:
             fill(a, m["a"])
             fill(b, m["b"])
             return
+        if "brdf" in m:
+            row["table"] = blocks[id(m["brdf"])] * _core.MEASURED_FLOATS
         if isinstance(m["color"], dict):
             row["color_tex"] = texture(m["color"])
         else:

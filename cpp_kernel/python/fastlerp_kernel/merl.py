@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -59,13 +59,23 @@ INTERPOLATIONS = ("linear", "nearest")
 _SCALE = np.array(SCALES).reshape(3, 1, 1, 1)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class MerlBRDF:
     """A measured BRDF: the scaled table (3, 90, 90, 180) float64, negative = missing,
     and the file it came from (None for a table made in memory)."""
 
     table: np.ndarray
     path: str | None = None
+    _block: list = field(default_factory=list, repr=False)  # the kernel's block, once built
+
+    def block(self) -> np.ndarray:
+        """The kernel's block (measured.h): the float32 table and its sampling tables,
+        built once (in C++, ~0.1 s)."""
+        if not self._block:
+            from . import _core
+
+            self._block.append(_core.measured_block(np.ascontiguousarray(self.table)))
+        return self._block[0]
 
     def eval(self, wo, wi, interpolation: str = "linear") -> np.ndarray:
         """f(wo, wi) (n, 3) RGB in 1/sr; 0 where wo or wi lies below the horizon."""
@@ -75,6 +85,29 @@ class MerlBRDF:
     def nbytes(self) -> int:
         """Bytes of the MERL file that holds this table."""
         return FILE_BYTES
+
+    @property
+    def kernel_bytes(self) -> tuple[int, int]:
+        """Bytes the kernel holds for it: (the float32 table, its sampling tables)."""
+        from . import _core
+
+        table = int(_core.MEASURED_SAMPLING) * 4
+        return table, int(_core.MEASURED_FLOATS) * 4 - table
+
+
+def as_brdf(name: str, value) -> MerlBRDF:
+    """A MerlBRDF, or the MERL file at a path read (ValueError names ``name``)."""
+    if isinstance(value, MerlBRDF):
+        return value
+    if isinstance(value, (str, os.PathLike)):
+        try:
+            return read(value)
+        except ValueError as exc:
+            raise ValueError(f"{name}: {exc}") from None
+    raise ValueError(
+        f"{name} must be a fastlerp_kernel.merl.MerlBRDF or a MERL file's path, "
+        f"got {type(value).__name__}"
+    )
 
 
 def _fail(path, problem: str):

@@ -24,7 +24,7 @@ import numpy as np
 
 from . import _core
 from ._checks import MAX_SEED, callable_or_none, integer, real
-from .materials import pack_materials, pack_textures
+from .materials import pack_materials, pack_measured, pack_textures
 from .packing import (
     LIGHT_SAMPLERS,
     MODES,
@@ -133,6 +133,7 @@ def prepare(scene: Scene, threads: int = 0) -> Prepared:
         refs.view(np.uint8),
         images.view(np.uint8),
         texels,
+        pack_measured(checked.materials),
         threads,
     )
     if core.dropped_degenerate:

@@ -112,3 +112,37 @@ def sampler_uniforms(sampler, pixel, count, group, seed, sample_total) -> np.nda
     ``count`` of pixel index ``pixel`` in a frame of ``sample_total`` samples, as the path
     tracer draws them (sampler.h; ``sampler`` is "sobol" or "random")."""
     return _core.sampler_uniforms(*sampler_args(sampler, pixel, count, group, seed, sample_total))
+
+
+def _measured_block(brdf):
+    from .merl import as_brdf
+
+    return as_brdf("brdf", brdf).block()
+
+
+def sample_measured(brdf, wo, count, seed):
+    """``count`` samples of a measured BRDF's tables (measured.h; ``brdf`` a
+    merl.MerlBRDF or a MERL file's path): (dirs (count, 3), pdf, weight, flags), the
+    weight f_avg cos / pdf with f_avg the mean of the table's three channels; sample
+    ``i`` uses the uniforms ``uniform_hash(count, 0, seed)[i]``."""
+    return _core.measured_sample_records(
+        _measured_block(brdf),
+        unit_vector("wo", wo),
+        integer("count", count, 1, MAX_COUNT),
+        integer("seed", seed, 0, MAX_SEED),
+    )
+
+
+def measured_pdf(brdf, wo, dirs) -> np.ndarray:
+    """Solid-angle density of ``sample_measured`` at ``dirs`` (count,)."""
+    return _core.measured_pdf_f(
+        _measured_block(brdf), unit_vector("wo", wo), unit_directions("dirs", dirs)
+    )[0]
+
+
+def measured_eval(brdf, wo, dirs) -> np.ndarray:
+    """The kernel's lookup of a measured BRDF: f (count, 3) RGB at ``dirs`` (not times
+    cos; merl.MerlBRDF.eval with "linear" is its float64 reference)."""
+    return _core.measured_pdf_f(
+        _measured_block(brdf), unit_vector("wo", wo), unit_directions("dirs", dirs)
+    )[1]

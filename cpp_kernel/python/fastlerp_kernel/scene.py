@@ -223,10 +223,12 @@ class Scene:
     # ---- files ------------------------------------------------------------
 
     def to_json(self) -> dict:
+        from . import materials
+
         doc = {
             "format": FORMAT,
             "version": FORMAT_VERSION,
-            "materials": self.materials,
+            "materials": [materials.material_json(m) for m in self.materials],
             "lights": self.lights,
             "world": self.world,
             "camera": self.camera,

@@ -25,10 +25,10 @@ static_assert(
         FL_BINDING_COUNTERS == 9 && FL_BINDING_LIGHT_TREE == 10 && FL_BINDING_TRI_LIGHT == 11 &&
         FL_BINDING_TRI_UVS == 12 && FL_BINDING_TEXTURE_REFS == 13 &&
         FL_BINDING_TEXTURE_IMAGES == 14 && FL_BINDING_TEXELS == 15 && FL_BINDING_CONVERGED == 16 &&
-        FL_RENDER_BINDING_COUNT == 17,
+        FL_BINDING_MEASURED == 17 && FL_RENDER_BINDING_COUNT == 18,
     "the scene's first seven buffers are bound in upload order, then frame, accum, "
     "counters, then the scene's light tree, triangle lights and textures, then the converged "
-    "pixels");
+    "pixels, then the measured BRDFs (the scene's last buffer)");
 constexpr size_t kSceneBuffersBeforeFrame = 7;
 
 constexpr double kDispatchSeconds = 0.025;  // what a dispatch should take
@@ -79,6 +79,8 @@ std::shared_ptr<BufferSet> resident_scene(Device &dev, uint64_t key, const Prepa
       {s.texture_images.data(), bytes_of(s.texture_images), "texture images"},
       {s.texels.data(), bytes_of(s.texels),
        "textures (" + std::to_string(bytes_of(s.texels) >> 20) + " MiB)"},
+      {s.measured.data(), bytes_of(s.measured),
+       "measured BRDFs (" + std::to_string(bytes_of(s.measured) >> 20) + " MiB)"},
   };
   VkDeviceSize total = 0;
   try {
@@ -274,9 +276,10 @@ RenderStats render_on_device(uint32_t device, const PreparedScene &scene, uint64
     bindings.push_back(job->buffers[kFrame].buffer);
     bindings.push_back(job->buffers[kAccum].buffer);
     bindings.push_back(job->buffers[kCounters].buffer);
-    for (size_t i = kSceneBuffersBeforeFrame; i < scene_parts.size(); ++i)
+    for (size_t i = kSceneBuffersBeforeFrame; i + 1 < scene_parts.size(); ++i)
       bindings.push_back(scene_parts[i].buffer);
     bindings.push_back(job->buffers[kConverged].buffer);
+    bindings.push_back(scene_parts.back().buffer);
     job_bind(*job, pipeline, bindings);
     std::memcpy(job->buffers[kUpload].mapped, &frame, sizeof frame);
     job_record(*job, nullptr);
