@@ -4,6 +4,7 @@ backends (the CPU and Vulkan: one list of materials for both)."""
 
 import fastlerp_kernel as fk
 import pytest
+from fastlerp_kernel import merl
 from fastlerp_kernel.procedural import closed_furnace
 from stats import ALPHA, z_test_images
 
@@ -17,6 +18,8 @@ MATERIALS = [
     # Single-scattering GGX loses energy as roughness grows (as Cycles' plain
     # GGX); at roughness 0.1 (alpha 0.01) the loss is below the noise here.
     {"type": "ggx", "roughness": 0.1},
+    # a tabulated Lambertian (f = 1/pi in every measured cell) sampled from its tables
+    {"type": "measured", "brdf": merl.make(merl.lambert((1.0, 1.0, 1.0)))},
 ]
 CASES = [(m, mode) for m in MATERIALS for mode in ("nee", "paper")]
 BACKENDS = 2  # the family: every case on each backend of the `backend` fixture

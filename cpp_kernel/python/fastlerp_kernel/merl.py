@@ -68,6 +68,9 @@ class MerlBRDF:
     path: str | None = None
     _block: list = field(default_factory=list, repr=False)  # the kernel's block, once built
 
+    def __repr__(self) -> str:
+        return f"MerlBRDF(path={self.path!r})"
+
     def block(self) -> np.ndarray:
         """The kernel's block (measured.h): the float32 table and its sampling tables,
         built once (in C++, ~0.1 s)."""

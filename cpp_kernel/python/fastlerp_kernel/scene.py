@@ -24,6 +24,10 @@ A scene holds:
     ``{"type": "emission", "color": rgb, "strength": k}`` emitted radiance
     colour * k in W / (m^2 sr), as Cycles' Emission shader on a mesh
     (two-sided); it does not reflect.
+    ``{"type": "measured", "brdf": merl.MerlBRDF or a MERL file's path, "color":
+    rgb (default white)}`` a measured BRDF (fastlerp_kernel.merl) times the
+    colour, importance-sampled from its tables (measured.h); a scene file keeps
+    the file's absolute path, so a table made in memory is written first.
     Any material may add ``"emission": rgb``, radiance emitted on both sides
     on top of its reflection.
     ``color``, ``smoothness`` and ``roughness`` may instead be a texture
