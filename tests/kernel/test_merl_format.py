@@ -193,6 +193,8 @@ def test_bad_files_name_the_problem_and_the_file(tmp_path):
         path = _write(tmp_path / "long.binary")
         path.write_bytes(path.read_bytes() + b"\0" * 8)
         merl.read(path)
+    with pytest.raises(ValueError, match=r"is not a regular file"):
+        merl.read(tmp_path)
     with pytest.raises(ValueError, match=r"missing\.binary.*cannot be read"):
         merl.read(tmp_path / "missing.binary")
 

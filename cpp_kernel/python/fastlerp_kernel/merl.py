@@ -77,7 +77,8 @@ class MerlBRDF:
         if not self._block:
             from . import _core
 
-            self._block.append(_core.measured_block(np.ascontiguousarray(self.table)))
+            table = np.ascontiguousarray(check_table("MerlBRDF.table", self.table))
+            self._block.append(_core.measured_block(table))
         return self._block[0]
 
     def eval(self, wo, wi, interpolation: str = "linear") -> np.ndarray:
@@ -119,6 +120,8 @@ def _fail(path, problem: str):
 
 def read(path) -> MerlBRDF:
     """The checked, scaled table of the MERL file at ``path``."""
+    if os.path.exists(path) and not os.path.isfile(path):
+        _fail(path, "is not a regular file")
     try:
         with open(path, "rb") as f:
             data = f.read(FILE_BYTES + 1)
