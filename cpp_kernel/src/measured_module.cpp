@@ -48,7 +48,7 @@ void write_cdf(const std::vector<double> &mass, float *out) {
 // points a cell, wo at the bin's centre in the xz plane.
 void build_bin(const KernelGlobals &kg, uint32_t b, float *out) {
   const uint32_t nk = FL_MEASURED_THETA_H, nm = FL_MEASURED_PHI_H_BINS;
-  float theta_o = (float(b) + 0.5f) / float(FL_MEASURED_THETA_O_BINS) * FL_HALF_PI;
+  float theta_o = float(b) / float(FL_MEASURED_THETA_O_BINS - 1) * FL_MEASURED_THETA_O_LAST;
   vec3 o(std::sin(theta_o), 0.0f, std::cos(theta_o));
   std::vector<double> marginal(nk), row(nm);
   for (uint32_t k = 0; k < nk; ++k) {

@@ -50,7 +50,7 @@ def edge_omc(k):
 
 def bins(wo):
     """The two incidence bins of wo and the second's weight (measured.h's rule)."""
-    x = math.atan2(math.hypot(wo[0], wo[1]), wo[2]) / (math.pi / 2) * N_O - 0.5
+    x = math.atan2(math.hypot(wo[0], wo[1]), wo[2]) / math.radians(89.0) * (N_O - 1)
     x = min(max(x, 0.0), N_O - 1)
     b0 = min(int(x), N_O - 2)
     return b0, min(max(x - b0, 0.0), 1.0)
@@ -114,7 +114,7 @@ def test_the_cell_test_sees_a_sampler_that_ignores_the_incidence_mixture(brdfs):
     k, m, side, qa, qb, _ = half_vector_cells(wo, dirs)
     flat = (((k * N_PHI + m) * 2 + side) * 2 + qa) * 2 + qb
     b0, _ = bins(wo)
-    wrong = cell_probabilities(brdf.block(), cases.kernel_wo((b0 + 0.5) / N_O * 90))
+    wrong = cell_probabilities(brdf.block(), cases.kernel_wo(b0 / (N_O - 1) * 89.0))
     res = stats.chi2_test(
         np.bincount(flat, minlength=wrong.size * 8), np.repeat(wrong.ravel() / 8, 8) * SAMPLES
     )

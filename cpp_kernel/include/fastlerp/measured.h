@@ -15,7 +15,8 @@
  *
  * Sampling (Lawrence et al. 2004's per-incidence tables, over the half
  * vector as pbrt-v4's MeasuredBxDF): for the incidence bin b of theta_o
- * (bin centres (b + 1/2) / N (pi/2)), a piecewise-constant density of the
+ * (centres b / (N - 1) 89 degrees: normal incidence is a centre, and the
+ * last still sees light above the horizon), a piecewise-constant density of the
  * half vector h in wo's azimuthal frame over cells bounded by MERL's own
  * theta_h edges e_k = (k / 90)^2 (pi/2) (fine near the specular peak, which
  * stays at h = n for every wo) and FL_MEASURED_PHI_H_BINS azimuth bins over
@@ -48,12 +49,30 @@
 #define FL_MEASURED_CELLS 1458000u /* 90 * 90 * 180 */
 #define FL_MEASURED_THETA_O_BINS 32u
 #define FL_MEASURED_PHI_H_BINS 64u
-#define FL_MEASURED_BIN 5850u         /* 90 * (1 + FL_MEASURED_PHI_H_BINS) */
-#define FL_MEASURED_SAMPLING 4374000u /* 3 * FL_MEASURED_CELLS: where the bins start */
-#define FL_MEASURED_FLOATS 4561200u   /* + FL_MEASURED_THETA_O_BINS * FL_MEASURED_BIN */
-#define FL_MEASURED_FLOOR 1e-3f       /* share of each CDF spread uniformly */
+#define FL_MEASURED_BIN 5850u               /* 90 * (1 + FL_MEASURED_PHI_H_BINS) */
+#define FL_MEASURED_SAMPLING 4374000u       /* 3 * FL_MEASURED_CELLS: where the bins start */
+#define FL_MEASURED_FLOATS 4561200u         /* + FL_MEASURED_THETA_O_BINS * FL_MEASURED_BIN */
+#define FL_MEASURED_FLOOR 1e-3f             /* share of each CDF spread uniformly */
+#define FL_MEASURED_THETA_O_LAST 1.5533430f /* 89 degrees: the last bin's centre */
 
 FL_NAMESPACE_BEGIN
+
+/* Weighted sums of the measured (non-negative) values of the cells a lookup reads. */
+struct MeasuredSum {
+  vec3 acc;
+  vec3 wsum;
+};
+
+/* s plus cell `cell`'s three channels with weight w, each where measured. */
+FL_FN MeasuredSum measured_add(FL_KG_DECL MeasuredSum s, uint cell, float w) {
+  float r = FL_FETCH(measured, cell);
+  float g = FL_FETCH(measured, cell + FL_MEASURED_CELLS);
+  float b = FL_FETCH(measured, cell + 2u * FL_MEASURED_CELLS);
+  vec3 v = vec3(r >= 0.0f ? w : 0.0f, g >= 0.0f ? w : 0.0f, b >= 0.0f ? w : 0.0f);
+  s.acc = s.acc + v * vec3(max(r, 0.0f), max(g, 0.0f), max(b, 0.0f));
+  s.wsum = s.wsum + v;
+  return s;
+}
 
 /* f (RGB, 1/sr) of the BRDF at `base` for wo, wi on the +z side; 0 below. */
 FL_FN vec3 measured_f(FL_KG_DECL uint base, vec3 wo, vec3 wi) {
@@ -81,34 +100,31 @@ FL_FN vec3 measured_f(FL_KG_DECL uint base, vec3 wo, vec3 wi) {
   float fi = clamp(ci - float(i0), 0.0f, 1.0f);
   float fj = clamp(cj - float(j0), 0.0f, 1.0f);
   float fk = clamp(ck - kf, 0.0f, 1.0f);
-  vec3 acc = vec3(0.0f);
-  vec3 wsum = vec3(0.0f);
-  for (uint c = 0u; c < 8u; c++) {
-    uint di = c & 1u;
-    uint dj = (c >> 1u) & 1u;
-    uint dk = (c >> 2u) & 1u;
-    float w =
-        (di == 1u ? fi : 1.0f - fi) * (dj == 1u ? fj : 1.0f - fj) * (dk == 1u ? fk : 1.0f - fk);
-    uint ii = min(i0 + di, FL_MEASURED_THETA_H - 1u);
-    uint jj = min(j0 + dj, FL_MEASURED_THETA_D - 1u);
-    uint cell =
-        base + (ii * FL_MEASURED_THETA_D + jj) * FL_MEASURED_PHI_D + (k0 + dk) % FL_MEASURED_PHI_D;
-    float r = FL_FETCH(measured, cell);
-    float g = FL_FETCH(measured, cell + FL_MEASURED_CELLS);
-    float bl = FL_FETCH(measured, cell + 2u * FL_MEASURED_CELLS);
-    if (r >= 0.0f) {
-      acc.x = acc.x + w * r;
-      wsum.x = wsum.x + w;
-    }
-    if (g >= 0.0f) {
-      acc.y = acc.y + w * g;
-      wsum.y = wsum.y + w;
-    }
-    if (bl >= 0.0f) {
-      acc.z = acc.z + w * bl;
-      wsum.z = wsum.z + w;
-    }
-  }
+  /* the 8 corners written out: llvmpipe limits the loop iterations of an
+   * invocation group (render.comp), so the lookup runs no loop */
+  uint i1 = min(i0 + 1u, FL_MEASURED_THETA_H - 1u);
+  uint j1 = min(j0 + 1u, FL_MEASURED_THETA_D - 1u);
+  uint k1 = (k0 + 1u) % FL_MEASURED_PHI_D;
+  uint r00 = base + (i0 * FL_MEASURED_THETA_D + j0) * FL_MEASURED_PHI_D;
+  uint r01 = base + (i0 * FL_MEASURED_THETA_D + j1) * FL_MEASURED_PHI_D;
+  uint r10 = base + (i1 * FL_MEASURED_THETA_D + j0) * FL_MEASURED_PHI_D;
+  uint r11 = base + (i1 * FL_MEASURED_THETA_D + j1) * FL_MEASURED_PHI_D;
+  float gi = 1.0f - fi;
+  float gj = 1.0f - fj;
+  float gk = 1.0f - fk;
+  MeasuredSum a;
+  a.acc = vec3(0.0f);
+  a.wsum = vec3(0.0f);
+  a = measured_add(FL_KG a, r00 + k0, gi * gj * gk);
+  a = measured_add(FL_KG a, r00 + k1, gi * gj * fk);
+  a = measured_add(FL_KG a, r01 + k0, gi * fj * gk);
+  a = measured_add(FL_KG a, r01 + k1, gi * fj * fk);
+  a = measured_add(FL_KG a, r10 + k0, fi * gj * gk);
+  a = measured_add(FL_KG a, r10 + k1, fi * gj * fk);
+  a = measured_add(FL_KG a, r11 + k0, fi * fj * gk);
+  a = measured_add(FL_KG a, r11 + k1, fi * fj * fk);
+  vec3 acc = a.acc;
+  vec3 wsum = a.wsum;
   return vec3(wsum.x > 0.0f ? acc.x / wsum.x : 0.0f, wsum.y > 0.0f ? acc.y / wsum.y : 0.0f,
               wsum.z > 0.0f ? acc.z / wsum.z : 0.0f);
 }
@@ -127,7 +143,7 @@ struct MeasuredBins {
 };
 
 FL_FN MeasuredBins measured_bins(float st, float z) {
-  float x = atan(st, z) / FL_HALF_PI * float(FL_MEASURED_THETA_O_BINS) - 0.5f;
+  float x = atan(st, z) / FL_MEASURED_THETA_O_LAST * float(FL_MEASURED_THETA_O_BINS - 1u);
   x = clamp(x, 0.0f, float(FL_MEASURED_THETA_O_BINS - 1u));
   MeasuredBins mb;
   mb.b0 = min(uint(x), FL_MEASURED_THETA_O_BINS - 2u);
@@ -141,18 +157,21 @@ FL_FN float measured_pmf(FL_KG_DECL uint at, uint i) {
   return FL_FETCH(measured, at + i) - lo;
 }
 
-/* The first entry i of the CDF of n floats at `at` with u < cdf[i]. */
+/* lo + step where the CDF of n floats at `at` has cdf[lo + step - 1] <= u. */
+FL_FN uint measured_step(FL_KG_DECL uint at, uint n, float u, uint lo, uint step) {
+  return lo + step <= n - 1u && FL_FETCH(measured, at + lo + step - 1u) <= u ? lo + step : lo;
+}
+
+/* The first entry i of the CDF of n <= 128 floats at `at` with u < cdf[i] (the
+ * last one if none): a search of fixed steps, no loop (see measured_f). */
 FL_FN uint measured_find(FL_KG_DECL uint at, uint n, float u) {
-  uint lo = 0u;
-  uint hi = n - 1u;
-  while (lo < hi) {
-    uint mid = (lo + hi) / 2u;
-    if (u < FL_FETCH(measured, at + mid))
-      hi = mid;
-    else
-      lo = mid + 1u;
-  }
-  return lo;
+  uint lo = measured_step(FL_KG at, n, u, 0u, 64u);
+  lo = measured_step(FL_KG at, n, u, lo, 32u);
+  lo = measured_step(FL_KG at, n, u, lo, 16u);
+  lo = measured_step(FL_KG at, n, u, lo, 8u);
+  lo = measured_step(FL_KG at, n, u, lo, 4u);
+  lo = measured_step(FL_KG at, n, u, lo, 2u);
+  return measured_step(FL_KG at, n, u, lo, 1u);
 }
 
 /* Density of bin b's tables at cell (k, m), per steradian of h (both mirrors). */
