@@ -7,6 +7,7 @@ nothing measured) raise a ValueError naming the problem and the file."""
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -207,3 +208,15 @@ def test_write_refuses_a_bad_table(tmp_path):
     with pytest.raises(ValueError, match="table holds NaN or infinite"):
         merl.write(tmp_path / "x.binary", bad)
     assert not (tmp_path / "x.binary").exists()
+
+
+def test_a_path_is_read_once_until_the_file_changes(tmp_path):
+    path = tmp_path / "lambert.binary"
+    merl.write(path, merl.tabulate(merl.lambert((0.5, 0.5, 0.5))))
+    first = merl.as_brdf("brdf", str(path))
+    assert merl.as_brdf("brdf", path) is first
+    merl.write(path, merl.tabulate(merl.lambert((0.25, 0.25, 0.25))))
+    st = path.stat()
+    os.utime(path, ns=(st.st_atime_ns, st.st_mtime_ns + 10**9))
+    second = merl.as_brdf("brdf", path)
+    assert second is not first and second.table.max() < first.table.max()

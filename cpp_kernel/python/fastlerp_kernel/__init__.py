@@ -6,6 +6,8 @@ The public API, from its modules:
 - ``scene``: ``Scene`` and ``Mesh``, the scene description, with its file (``scene_file``);
 - ``render``: ``render`` and ``prepare``, their results and limits (``MAX_SAMPLES``);
 - ``vulkan``: the Vulkan backend (devices, backend names, the samplers on a device).
+- ``merl``: measured BRDFs in the MERL format (read, write, tabulate analytic ones),
+  rendered by the ``measured`` material.
 
 Every function validates its arguments and raises ``ValueError`` naming the
 argument at fault; none returns NaN for valid input.

@@ -40,6 +40,7 @@ from the surface; arrays of shape (n, 3)):
 
 from __future__ import annotations
 
+import functools
 import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -99,13 +100,24 @@ class MerlBRDF:
         return table, int(_core.MEASURED_FLOATS) * 4 - table
 
 
+@functools.lru_cache(maxsize=16)
+def _read_cached(path: str, mtime_ns: int, size: int) -> MerlBRDF:
+    return read(path)
+
+
 def as_brdf(name: str, value) -> MerlBRDF:
-    """A MerlBRDF, or the MERL file at a path read (ValueError names ``name``)."""
+    """A MerlBRDF, or the MERL file at a path read (ValueError names ``name``); the last
+    16 files read this way are kept (by path, size and modification time), so that a
+    scene exported again does not read and build its tables again."""
     if isinstance(value, MerlBRDF):
         return value
     if isinstance(value, (str, os.PathLike)):
         try:
-            return read(value)
+            path = os.path.abspath(os.fspath(value))
+            if not os.path.isfile(path):
+                return read(path)  # the error that names what is wrong
+            st = os.stat(path)
+            return _read_cached(path, st.st_mtime_ns, st.st_size)
         except ValueError as exc:
             raise ValueError(f"{name}: {exc}") from None
     raise ValueError(
