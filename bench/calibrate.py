@@ -24,7 +24,8 @@ Usage (bpy module, HOME in a temporary folder):
 --write rewrites addon/calibration_table.py, the table block of osl/fast_lerp.osl and
 bench/results/calibration.json (--json PATH writes the results elsewhere). --workers and
 --scheduler render on the farm's Dask cluster (README, Render farm); by default the
-renders run in this process. About 12 minutes on the 2-core development machine.
+renders run in this process. The table's settings (README) take about 35 minutes on the
+2-core development machine with the renders, 12 from their cache; the defaults several times that.
 """
 
 from __future__ import annotations
