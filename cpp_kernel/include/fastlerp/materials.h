@@ -14,6 +14,7 @@
 #include "bsdf.h"
 #include "common.h"
 #include "layout.h"
+#include "measured.h"
 #include "principled.h"
 #include "textures.h"
 
@@ -23,8 +24,9 @@
 #define FL_MATERIAL_EMISSION 3u   /* emits only */
 #define FL_MATERIAL_MIX 4u        /* Mix Shader: (1 - f) child_a + f child_b, f = param */
 #define FL_MATERIAL_ADD 5u        /* Add Shader: child_a + child_b */
-#define FL_MATERIAL_DIELECTRIC 6u /* Principled's specular layer over its diffuse base */
-#define FL_MATERIAL_METAL 7u      /* Principled's metal: GGX with F82-Tint Fresnel */
+#define FL_MATERIAL_MEASURED 6u   /* a MERL table (measured.h) times the colour */
+#define FL_MATERIAL_DIELECTRIC 7u /* Principled's specular layer over its diffuse base */
+#define FL_MATERIAL_METAL 8u      /* Principled's metal: GGX with F82-Tint Fresnel */
 #define FL_MATERIAL_KINDS(X)            \
   X(FL_MATERIAL_DIFFUSE, diffuse)       \
   X(FL_MATERIAL_LERP, lerp)             \
@@ -32,6 +34,7 @@
   X(FL_MATERIAL_EMISSION, emission)     \
   X(FL_MATERIAL_MIX, mix)               \
   X(FL_MATERIAL_ADD, add)               \
+  X(FL_MATERIAL_MEASURED, measured)     \
   X(FL_MATERIAL_DIELECTRIC, dielectric) \
   X(FL_MATERIAL_METAL, metal)
 /* Material.flags: Cycles' Multiscatter GGX energy compensation (GGX, DIELECTRIC, METAL);
@@ -61,6 +64,7 @@ struct MaterialParams {
   float ior;        /* DIELECTRIC: eta after Specular IOR Level */
   uint flags;       /* FL_MATERIAL_FLAG_* */
   float smoothness; /* the Fast Lerp s of FL_MATERIAL_FLAG_LERP */
+  uint table;       /* MEASURED: its block in the measured pool */
 };
 
 /* A direction from material_sample: bsdf.h's BsdfSample with the colour in the
@@ -155,6 +159,7 @@ FL_FN MaterialParams material_resolve(FL_KG_DECL Material m, vec2 uv, float u) {
   mp.ior = m.ior;
   mp.flags = m.flags;
   mp.smoothness = m.smoothness;
+  mp.table = m.table;
   return mp;
 }
 
@@ -219,7 +224,7 @@ FL_FN vec3 material_specular_eval(MaterialParams m, vec3 wo, vec3 wi, vec3 facto
 
 /* f * cos(theta_i) at local directions, the colour included (for LERP, and a
  * Fast Lerp specular lobe, an unbiased estimate when jitter is uniform in [0, 1)). */
-FL_FN vec3 material_eval(MaterialParams m, vec3 wo, vec3 wi, float jitter) {
+FL_FN vec3 material_eval(FL_KG_DECL MaterialParams m, vec3 wo, vec3 wi, float jitter) {
   float mu = abs(wo.z);
   switch (m.kind) {
     case FL_MATERIAL_DIFFUSE:
@@ -243,6 +248,8 @@ FL_FN vec3 material_eval(MaterialParams m, vec3 wo, vec3 wi, float jitter) {
           material_lerp_specular(m) ? material_metal_lerp_color(m, mu, factor) : vec3(0.0f);
       return material_specular_eval(m, wo, wi, factor, lerp_color, jitter);
     }
+    case FL_MATERIAL_MEASURED:
+      return m.color * measured_color(FL_KG m.table, wo, wi) * measured_eval(FL_KG m.table, wo, wi);
     default:
       return vec3(0.0f);
   }
@@ -257,7 +264,7 @@ FL_FN float material_specular_pdf(MaterialParams m, vec3 wo, vec3 wi) {
 
 /* Density per steradian that the MIS weights use for material_sample (a
  * DIELECTRIC's: the mixture of its lobes by the pick's probabilities). */
-FL_FN float material_mis_pdf(MaterialParams m, vec3 wo, vec3 wi) {
+FL_FN float material_mis_pdf(FL_KG_DECL MaterialParams m, vec3 wo, vec3 wi) {
   switch (m.kind) {
     case FL_MATERIAL_DIFFUSE:
       return bsdf_cosine_pdf(wi);
@@ -274,6 +281,8 @@ FL_FN float material_mis_pdf(MaterialParams m, vec3 wo, vec3 wi) {
     }
     case FL_MATERIAL_METAL:
       return material_specular_pdf(m, wo, wi);
+    case FL_MATERIAL_MEASURED:
+      return measured_pdf(FL_KG m.table, wo, wi);
     default:
       return 0.0f;
   }
@@ -307,7 +316,7 @@ FL_FN MaterialSample material_specular_sample(MaterialParams m, vec3 wo, vec3 u,
  * lobe's variance by 39-46% at s = 0.3-0.5 and 19% at s = 0.95 against u.z. A
  * DIELECTRIC picks its specular lobe with u.z (dielectric_specular_probability),
  * remapped to a fresh uniform, the weight divided by the pick's probability. */
-FL_FN MaterialSample material_sample(MaterialParams m, vec3 wo, vec3 u) {
+FL_FN MaterialSample material_sample(FL_KG_DECL MaterialParams m, vec3 wo, vec3 u) {
   MaterialSample ms;
   ms.wi = vec3(0.0f, 0.0f, 1.0f);
   ms.pdf = 0.0f;
@@ -364,6 +373,14 @@ FL_FN MaterialSample material_sample(MaterialParams m, vec3 wo, vec3 u) {
       ms = material_specular_sample(m, wo, u, 1.0f, factor, lerp_color);
       break;
     }
+    case FL_MATERIAL_MEASURED: {
+      BsdfSample bs = measured_sample(FL_KG m.table, wo, u);
+      ms.wi = bs.wi;
+      ms.pdf = bs.pdf;
+      ms.weight = m.color * measured_color(FL_KG m.table, wo, bs.wi) * bs.weight;
+      ms.flags = bs.flags == FL_SAMPLE_ABSORBED ? bs.flags : (bs.flags | FL_SAMPLE_GLOSSY);
+      break;
+    }
     default:
       break;
   }
@@ -383,8 +400,9 @@ FL_FN bool material_is_delta(MaterialParams m) {
  * normal is then kept valid for specular reflection; a DIELECTRIC's diffuse
  * base shares the specular layer's normal). */
 FL_FN bool material_is_specular(MaterialParams m) {
-  return m.kind == FL_MATERIAL_GGX || m.kind == FL_MATERIAL_DIELECTRIC ||
-         m.kind == FL_MATERIAL_METAL || (m.kind == FL_MATERIAL_LERP && m.param > 0.0f);
+  return m.kind == FL_MATERIAL_GGX || m.kind == FL_MATERIAL_MEASURED ||
+         m.kind == FL_MATERIAL_DIELECTRIC || m.kind == FL_MATERIAL_METAL ||
+         (m.kind == FL_MATERIAL_LERP && m.param > 0.0f);
 }
 
 /* Whether the material reflects at all (EMISSION ends the path). */

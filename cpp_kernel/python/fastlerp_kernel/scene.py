@@ -32,6 +32,10 @@ A scene holds:
     ``{"type": "emission", "color": rgb, "strength": k}`` emitted radiance
     colour * k in W / (m^2 sr), as Cycles' Emission shader on a mesh
     (two-sided); it does not reflect.
+    ``{"type": "measured", "brdf": merl.MerlBRDF or a MERL file's path, "color":
+    rgb (default white)}`` a measured BRDF (fastlerp_kernel.merl) times the
+    colour, importance-sampled from its tables (measured.h); a scene file keeps
+    the file's absolute path, so a table made in memory is written first.
     Any material may add ``"emission": rgb``, radiance emitted on both sides
     on top of its reflection; a top-level one may add ``"emission_color"``, a
     texture input whose colour multiplies its emission at each point (a textured
@@ -233,10 +237,12 @@ class Scene:
     # ---- files ------------------------------------------------------------
 
     def to_json(self) -> dict:
+        from . import materials
+
         doc = {
             "format": FORMAT,
             "version": FORMAT_VERSION,
-            "materials": self.materials,
+            "materials": [materials.material_json(m) for m in self.materials],
             "lights": self.lights,
             "world": self.world,
             "camera": self.camera,
