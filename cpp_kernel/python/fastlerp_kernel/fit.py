@@ -102,7 +102,7 @@ def lerp_brdf(color, s):
         wi = np.ascontiguousarray(wi, np.float32).reshape(-1, 3)
         p = np.zeros(len(wi))
         starts = np.flatnonzero(np.r_[True, np.any(wo[1:] != wo[:-1], axis=1)])
-        for a, b in zip(starts, np.r_[starts[1:], len(wo)]):
+        for a, b in zip(starts, np.r_[starts[1:], len(wo)], strict=False):
             p[a:b] = _core.lerp_pdf(wo[a], s, wi[a:b])
         return (p / np.maximum(wi[:, 2], 1e-9))[:, None] * color
 
@@ -148,13 +148,17 @@ class Directions:
             self.wi.append(wi.astype(np.float32))
             self.inv_q.append(self.incidence_weight[j] / q)
             self.measured.append(np.maximum(f, 0.0) * wi[:, 2:3])
-        self.total = float(sum(np.sum(v[:, None] * m) for v, m in zip(self.inv_q, self.measured)))
+        self.total = float(
+            sum(np.sum(v[:, None] * m) for v, m in zip(self.inv_q, self.measured, strict=False))
+        )
         if not self.total > 0.0:
             raise ValueError("the measured BRDF reflects nothing at the fit's directions")
 
     def error(self, s: float) -> tuple[float, np.ndarray]:
         """(relative error, colour) of the lerp lobe at s with its best colour."""
-        p = [lerp_pdf(wo, s, wi).astype(np.float64) for wo, wi in zip(self.wo, self.wi)]
+        p = [
+            lerp_pdf(wo, s, wi).astype(np.float64) for wo, wi in zip(self.wo, self.wi, strict=False)
+        ]
         p_all, v_all = np.concatenate(p), np.concatenate(self.inv_q)
         m_all = np.concatenate(self.measured)
         color = np.array([_best_gain(p_all, m_all[:, k], v_all, 1.0) for k in range(3)])
@@ -284,7 +288,7 @@ def image_error(images: Images, reference: Images, masks, gain=(1.0, 1.0, 1.0)) 
     gain = np.asarray(gain, np.float64)
     errors = [
         np.sum(m[..., None] * np.abs(gain * a - b)) / np.sum(m[..., None] * np.abs(b))
-        for a, b, m in zip(images.mean, reference.mean, masks)
+        for a, b, m in zip(images.mean, reference.mean, masks, strict=False)
     ]
     return float(np.mean(errors))
 
@@ -296,7 +300,9 @@ def noise_floor(images: Images, reference: Images, masks) -> float:
         math.sqrt(2.0 / math.pi)
         * np.sum(m[..., None] * np.sqrt(va + vb))
         / np.sum(m[..., None] * np.abs(b))
-        for va, vb, b, m in zip(images.variance, reference.variance, reference.mean, masks)
+        for va, vb, b, m in zip(
+            images.variance, reference.variance, reference.mean, masks, strict=False
+        )
     ]
     return float(np.mean(floors))
 
@@ -309,7 +315,7 @@ def _gains(images: Images, reference: Images, masks, color) -> np.ndarray:
         model = np.concatenate([a[..., k].ravel() for a in images.mean])
         target = np.concatenate([b[..., k].ravel() for b in reference.mean])
         weight = np.concatenate([np.broadcast_to(m, a.shape[:2]).ravel()
-                                 for a, m in zip(images.mean, masks)])  # fmt: skip
+                                 for a, m in zip(images.mean, masks, strict=False)])  # fmt: skip
         out.append(_best_gain(model, target, weight, hi[k]))
     return np.array(out)
 
