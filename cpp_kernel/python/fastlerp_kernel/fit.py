@@ -30,6 +30,7 @@ import numpy as np
 
 from . import _core, procedural
 from ._checks import integer, real, rgb
+from .materials import check_material
 from .render import render
 from .sampling import lerp_pdf, sample_lerp
 from .scene import Scene
@@ -322,7 +323,7 @@ def _gains(images: Images, reference: Images, masks, color) -> np.ndarray:
 
 def refine_on_images(reference_material: dict, start: Fit, size: int = 48, samples: int = 64,
                      reference_samples: int = 512, mode: str = "nee", bounces: int = 4,
-                     span: float = 0.5, seed: int = 3, log=None) -> Fit:  # fmt: skip
+                     span: float = 1.5, seed: int = 3, log=None) -> Fit:  # fmt: skip
     """Stage 2: s within ``span`` of stage 1's (in x = -log10(1 - s)) and the colour that
     minimise the relative error of Fast Lerp renders against renders of
     ``reference_material`` (a kernel material, e.g. the ``measured`` kind) in the
@@ -351,7 +352,7 @@ def refine_on_images(reference_material: dict, start: Fit, size: int = 48, sampl
 
     x0 = x_of(start.smoothness)
     lo, hi = max(0.0, x0 - span), min(X_MAX, x0 + span)
-    x, evaluations = _search(cost, lo, hi, 5, tol=0.02)
+    x, evaluations = _search(cost, lo, hi, 7, tol=0.02)
     s = smoothness_of(x)
     color = np.asarray(min((h for h in history if h[0] == s), key=lambda h: h[1])[2])
     # Independent renders at the result and at stage 1's s (its colour refined the same way):
@@ -374,10 +375,13 @@ def fit_measured(brdf, reference_material: dict | None = None, *, images: bool =
                  log=None, **image_options) -> Fit:  # fmt: skip
     """Fast Lerp's colour and s for the measured BRDF ``brdf`` (``brdf.eval(wo, wi)``, as
     ``merl.read`` returns): the BRDF-space fit, refined on rendered images of
-    ``reference_material`` (the kernel material rendering ``brdf``) when ``images``.
+    ``reference_material`` (by default the kernel's ``measured`` material of ``brdf``, which
+    must then be a merl.MerlBRDF) when ``images``.
     Unpacks as (colour, s, residual)."""
-    if images and reference_material is None:
-        raise ValueError("the image refinement needs the kernel material of the measured BRDF")
+    if reference_material is None:
+        reference_material = {"type": "measured", "brdf": brdf}
+    if images:
+        reference_material = check_material("reference_material", reference_material)
     start = fit_brdf(brdf)
     if log is not None:
         log(f"fit: BRDF space s={start.smoothness:.4f} "
