@@ -1,8 +1,8 @@
 """Fast Lerp: a Blender render engine around the fastlerp_kernel path tracer."""
 
-from . import cli, engine, nodes, operators, properties, regression, ui
+from . import cli, engine, measured, nodes, operators, properties, regression, ui
 
-_modules = (properties, nodes, engine, operators, ui, cli, regression)
+_modules = (properties, nodes, measured, engine, operators, ui, cli, regression)
 
 
 def register():

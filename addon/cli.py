@@ -8,6 +8,7 @@
               [--mode paper|nee] [--threads N]
     fast_lerp check SCENE.blend --reference REF.exr [--update] [--samples N] [--seed N]
               [--alpha A] [--difference DIFF.exr]
+    fast_lerp fit BRDF.binary [--brdf-only]
     fast_lerp farm render SCENE.blend --out 'renders/####.exr' [--frames 1-250] [--split N]
               [--scheduler tcp://HOST:8786] [--workers N] [--overwrite] (addon/farm/command.py)
 
@@ -160,6 +161,16 @@ def _scene_file(text: str) -> str:
     return writable(text, "scene file")
 
 
+def _merl_file(text: str):
+    """The MERL file read and checked (fastlerp_kernel.merl.MerlBRDF)."""
+    from fastlerp_kernel import merl
+
+    try:
+        return merl.read(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def _folder(text: str) -> str:
     full = os.path.abspath(text)
     if os.path.exists(full) and not os.path.isdir(full):
@@ -238,6 +249,12 @@ def build_parser() -> argparse.ArgumentParser:
                        help="family-wise false-alarm rate of the test (default 0.001)")  # fmt: skip
     check.add_argument("--difference", type=_exr("difference image"),
                        help="difference image to write (.exr; default beside the reference)")  # fmt: skip
+    fitter = commands.add_parser(
+        "fit", help="fit a Fast Lerp material (colour, smoothness) to a measured BRDF"
+    )
+    fitter.add_argument("brdf", type=_merl_file, help="the measured BRDF (MERL .binary file)")
+    fitter.add_argument("--brdf-only", action="store_true",
+                        help="skip the refinement on rendered images (seconds, not a minute)")  # fmt: skip
     farm.add_parser(commands, _resolution, _setting, _integer)
     return parser
 
@@ -365,11 +382,25 @@ def command_check(args) -> int:
     return 0 if outcome.passed else 1
 
 
+def command_fit(args) -> int:
+    from fastlerp_kernel import fit
+
+    result = fit.fit_measured(args.brdf, images=not args.brdf_only,
+                              log=lambda message: print(message, file=sys.stderr, flush=True))  # fmt: skip
+    where = "rendered images" if result.stage == "images" else "the BRDF (no images rendered)"
+    floor = f" (noise floor {result.noise_floor:.2%})" if result.stage == "images" else ""
+    r, g, b = result.color
+    print(f"fast_lerp fit: {args.brdf.path}: colour ({r:.4f}, {g:.4f}, {b:.4f}), smoothness "
+          f"{result.smoothness:.4f}, relative error {result.residual:.2%}{floor} on {where}")  # fmt: skip
+    return 0
+
+
 COMMANDS = {
     "render": command_render,
     "export": command_export,
     "compare": command_compare,
     "check": command_check,
+    "fit": command_fit,
     "farm": farm.command,
 }
 

@@ -192,7 +192,8 @@ class ShaderNodeFastLerp(bpy.types.ShaderNodeCustomGroup):
         self.node_tree = node.node_tree
 
     def draw_buttons(self, context, layout):
-        pass
+        # addon/measured.py: Color and Smoothness fitted to a MERL file
+        layout.operator("fast_lerp.fit_measured", text="Fit to Measured BRDF", icon="FILEBROWSER")
 
 
 def draw_add_menu(self, context):

@@ -12,15 +12,15 @@ sampler; in NEE and in the paper's BSDF-only mode. Per material it prints:
   with their noise floor beside it (the paper: under 8%);
 - the speed-up of the lerp sampler at equal samples (wall time of a render of the largest
   count; the two renders alternate, best of REPEATS) and at equal noise (the measured
-  material's time to the lerp render's relative RMSE, on its trade curve; the paper: 1.52x
-  to 1.99x);
+  material's time to the lerp render's relative RMSE at that count, on its trade curve; the
+  RMSE of a render from the difference of two seeds, pair_noise; the paper: 1.52x to 1.99x);
 - the storage of each: the MERL file's bytes and the kernel's float32 table plus its
   sampling tables, against the fit's four floats (the paper: 33.4 MiB, "34 MB").
 
 Results in bench/results/paper_table.json; README, "The paper's experiment", shows the table.
 
-    HOME=$(mktemp -d) .venv/bin/python -m bench.paper_table [--quick] [--size 96]
-        [--samples 16,64,256] [--reference-samples 2048] [--materials chalk,plastic]
+    HOME=$(mktemp -d) .venv/bin/python -m bench.paper_table [--quick] [--size 64]
+        [--samples 16,64,256] [--reference-samples 1024] [--materials chalk,plastic]
 """
 
 from __future__ import annotations
@@ -106,6 +106,14 @@ def timed(prepared, samples: int, mode: str, seed: int):
             result.variance.astype(np.float64) / count, seconds)  # fmt: skip
 
 
+def pair_noise(a, b, reference, mask) -> float:
+    """Relative RMSE of one render, from two of independent seeds: sqrt(sum (A - B)^2 / 2 /
+    sum R^2) on the sphere (no reference's noise in it, unlike an error against a reference;
+    under the Sobol sampler the kernel's variance is a bound, not an estimate)."""
+    w = np.asarray(mask, np.float64)[..., None]
+    return math.sqrt(float(np.sum(w * (a - b) ** 2)) / 2.0 / float(np.sum(w * reference**2)))
+
+
 def run_mode(scenes: dict, mask, mode: str, args, log) -> dict:
     """Both materials in one mode: converged references, trade curves, equal-sample times."""
     out = {}
@@ -114,18 +122,15 @@ def run_mode(scenes: dict, mask, mode: str, args, log) -> dict:
         out[key] = {"reference": ref, "reference_variance": ref_var, "seconds": [],
                     "relative_rmse": []}  # fmt: skip
     for n in args.samples:
-        best = {key: math.inf for key in scenes}
+        best, images = {key: math.inf for key in scenes}, {key: [] for key in scenes}
         for repeat in range(REPEATS):
-            for key in ("measured", "fast_lerp") if repeat % 2 == 0 else ("fast_lerp", "measured"):
+            for key in ("measured", "fast_lerp")[:: 1 if repeat % 2 == 0 else -1]:
                 image, _, seconds = timed(scenes[key], n, mode, seed=7 + repeat)
                 best[key] = min(best[key], seconds)
-                if repeat == 0:
-                    rmse = metrics.relative_rmse(
-                        image, out[key]["reference"], mask, out[key]["reference_variance"]
-                    )
-                    out[key]["relative_rmse"].append(rmse)
+                images[key].append(image)
         for key in scenes:
             out[key]["seconds"].append(best[key])
+            out[key]["relative_rmse"].append(pair_noise(*images[key], out[key]["reference"], mask))
         log(f"  {mode} {n} spp: measured {best['measured']:.2f} s, "
             f"fast lerp {best['fast_lerp']:.2f} s")  # fmt: skip
     m, f = out["measured"], out["fast_lerp"]
@@ -226,9 +231,9 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true",
                         help="a smoke run: two materials, tiny images, few samples (~1 min)")  # fmt: skip
-    parser.add_argument("--size", type=int, default=96)
+    parser.add_argument("--size", type=int, default=64)
     parser.add_argument("--samples", type=parse_samples, default=(16, 64, 256))
-    parser.add_argument("--reference-samples", type=int, default=2048)
+    parser.add_argument("--reference-samples", type=int, default=1024)
     parser.add_argument("--materials", help="comma-separated subset of the nine")
     parser.add_argument("--output", default=RESULTS, help="the JSON results file")
     args = parser.parse_args(argv)

@@ -7,6 +7,8 @@ Mapping (README, "Materials"):
 - Glossy BSDF: ``ggx`` with its Color and Roughness (Blender's GGX, no Fresnel);
   Multiscatter GGX at a roughness above 0, Beckmann, Ashikhmin-Shirley and
   anisotropy are rendered as isotropic single-scatter GGX, with a warning.
+- Measured BRDF node (addon/measured.py): ``measured`` with its MERL file (measured.py);
+  without a readable file its fitted Fast Lerp proxy, with a warning.
 - Emission: ``emission`` with its Color and Strength.
 - Principled BSDF: Metallic 1 is ``ggx`` (Base Color, Roughness), Metallic 0 is
   ``diffuse`` (Base Color): the dielectric specular layer is not rendered.
@@ -27,6 +29,7 @@ a warning; RGB and Value nodes are read as constants.
 """
 
 from .diagnostics import Warnings, where
+from .measured import MEASURED_IDNAME, describe_measured
 from .sockets import linked_node, rgb, socket_value, uses_nodes
 from .texture import texture_input
 
@@ -106,6 +109,9 @@ def describe_shader_node(node, warnings: Warnings, context: dict) -> dict:
     if idname == NODE_IDNAME:
         s = textured("Smoothness", _unit)
         out = {"type": "lerp", "color": textured("Color", rgb), "smoothness": s}
+        return _with_normal_map(out, node, warnings, context, textures)
+    if idname == MEASURED_IDNAME:
+        out = describe_measured(node, here, warnings)
         return _with_normal_map(out, node, warnings, context, textures)
     if idname == "ShaderNodeBsdfDiffuse":
         if node.inputs["Roughness"].is_linked or value("Roughness") > 0.0:
