@@ -7,6 +7,7 @@
 #   make bench-standard  the nine-material benchmark against Cycles (python -m bench.standard, ~30 min)
 #   make bench-many-lights  light tree, power CDF and Cycles on 120 lights (python -m bench.many_lights, ~3 min)
 #   make bench-clean     adaptive sampling and the Quality presets (python -m bench.clean_image, ~5 min)
+#   make paper-table     the paper's experiment: nine measured BRDFs against their Fast Lerp fits (python -m bench.paper_table, ~30 min)
 #   make fuzz   10^5 mutated scene files loaded and rendered; counts by outcome (~10 min)
 # A second run with nothing changed rebuilds nothing. Bench scripts run as modules of the
 # repository root (python -m bench.NAME), so they import addon/ and bench/ without path edits.
@@ -31,7 +32,7 @@ EXTENSION_DIR := build/extension
 EXTENSION_SOURCES := blender_manifest.toml __init__.py README.md $(shell find addon osl -type f -not -path '*/__pycache__/*' 2>/dev/null)
 
 .PHONY: test setup system-packages kernel format format-check bench clean extension demo \
-	calibrate bench-standard bench-many-lights bench-clean fuzz
+	calibrate bench-standard bench-many-lights bench-clean fuzz paper-table
 
 system-packages:
 	@missing=$$(dpkg-query -W -f='$${db:Status-Abbrev} $${Package}\n' $(APT_PACKAGES) 2>/dev/null \
@@ -104,6 +105,9 @@ bench-many-lights: setup
 
 bench-clean: setup
 	HOME=$$(mktemp -d) $(PY) -m bench.clean_image
+
+paper-table: setup
+	HOME=$$(mktemp -d) $(PY) -m bench.paper_table
 
 fuzz: setup
 	HOME=$$(mktemp -d) $(PY) tests/fuzz/scene_fuzz.py --inputs 100000 --workers 2 --seed 1

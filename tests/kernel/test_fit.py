@@ -1,9 +1,9 @@
 """The fit of Fast Lerp to a measured BRDF (fastlerp_kernel.fit): a MERL file tabulated from a
-lerp lobe of known colour and s fits back to them in BRDF space (|x - x_true| <= 0.02 in
-x = -log10(1 - s), colour within 1%); the image refinement, started away from the truth, finds
-s and the colour again from renders of the true lobe (|x - x_true| <= 0.15, colour within 3%)
-and reports a residual within its noise floor; bad BRDFs and missing references are
-ValueErrors that say so."""
+lerp lobe of known colour and s fits back to them in BRDF space (x = -log10(1 - s) within
+0.02, colour within 1%); the image refinement, started away from the truth, finds
+s and the colour again from renders of the true lobe (x within 0.15, colour within 3%)
+and reports a residual within its noise floor; bad BRDFs, and an image stage without
+a kernel material for the BRDF, are ValueErrors that say so."""
 
 from __future__ import annotations
 
@@ -70,6 +70,8 @@ def test_bad_brdfs_are_named(brdf, message):
         fit.fit_brdf(brdf)
 
 
-def test_the_image_stage_needs_the_measured_material():
-    with pytest.raises(ValueError, match="needs the kernel material"):
-        fit.fit_measured(merl.make(merl.lambert()), None)
+def test_the_image_stage_renders_a_merl_brdf_and_refuses_anything_else():
+    """The default reference is the kernel's measured material, which takes a MerlBRDF (or a
+    MERL file's path): anything else is refused before any fitting."""
+    with pytest.raises(ValueError, match="must be a fastlerp_kernel.merl.MerlBRDF"):
+        fit.fit_measured(Broken(1.0))
