@@ -132,6 +132,7 @@ def test_fit_proxy_sets_what_cycles_renders(fresh, extension, lambert_file):
     np.testing.assert_allclose(node.fit_color, LAMBERT, rtol=0.02)
     material, _ = exported_material(extension.addon.export, "Measured")
     assert material["type"] == "measured"  # FAST_LERP renders the table, not the proxy
+    table_image, _ = fresh.fast_lerp_render(scene, 64, 4)
     scene.render.engine = "CYCLES"
     fresh.unbiased_cycles(scene, 16, 4, 1)
     measured = fresh.render_to_array(scene)
@@ -140,3 +141,7 @@ def test_fit_proxy_sets_what_cycles_renders(fresh, extension, lambert_file):
     reference = fresh.render_to_array(scene)
     assert reference[..., :3].mean() > 0.1
     np.testing.assert_allclose(measured, reference, atol=1e-4)
+    # FAST_LERP: the Lambert table and its fit (s = 0) render the same image (means within 2%)
+    fit_image, _ = fresh.fast_lerp_render(scene, 64, 4)
+    np.testing.assert_allclose(table_image.mean(axis=(0, 1)), fit_image.mean(axis=(0, 1)),
+                               rtol=0.02)  # fmt: skip
