@@ -103,7 +103,7 @@ def lerp_brdf(color, s):
         wi = np.ascontiguousarray(wi, np.float32).reshape(-1, 3)
         p = np.zeros(len(wi))
         starts = np.flatnonzero(np.r_[True, np.any(wo[1:] != wo[:-1], axis=1)])
-        for a, b in zip(starts, np.r_[starts[1:], len(wo)], strict=False):
+        for a, b in zip(starts, np.r_[starts[1:], len(wo)], strict=True):
             p[a:b] = _core.lerp_pdf(wo[a], s, wi[a:b])
         return (p / np.maximum(wi[:, 2], 1e-9))[:, None] * color
 
@@ -150,7 +150,7 @@ class Directions:
             self.inv_q.append(self.incidence_weight[j] / q)
             self.measured.append(np.maximum(f, 0.0) * wi[:, 2:3])
         self.total = float(
-            sum(np.sum(v[:, None] * m) for v, m in zip(self.inv_q, self.measured, strict=False))
+            sum(np.sum(v[:, None] * m) for v, m in zip(self.inv_q, self.measured, strict=True))
         )
         if not self.total > 0.0:
             raise ValueError("the measured BRDF reflects nothing at the fit's directions")
@@ -158,7 +158,7 @@ class Directions:
     def error(self, s: float) -> tuple[float, np.ndarray]:
         """(relative error, colour) of the lerp lobe at s with its best colour."""
         p = [
-            lerp_pdf(wo, s, wi).astype(np.float64) for wo, wi in zip(self.wo, self.wi, strict=False)
+            lerp_pdf(wo, s, wi).astype(np.float64) for wo, wi in zip(self.wo, self.wi, strict=True)
         ]
         p_all, v_all = np.concatenate(p), np.concatenate(self.inv_q)
         m_all = np.concatenate(self.measured)
@@ -289,7 +289,7 @@ def image_error(images: Images, reference: Images, masks, gain=(1.0, 1.0, 1.0)) 
     gain = np.asarray(gain, np.float64)
     errors = [
         np.sum(m[..., None] * np.abs(gain * a - b)) / np.sum(m[..., None] * np.abs(b))
-        for a, b, m in zip(images.mean, reference.mean, masks, strict=False)
+        for a, b, m in zip(images.mean, reference.mean, masks, strict=True)
     ]
     return float(np.mean(errors))
 
@@ -302,7 +302,7 @@ def noise_floor(images: Images, reference: Images, masks) -> float:
         * np.sum(m[..., None] * np.sqrt(va + vb))
         / np.sum(m[..., None] * np.abs(b))
         for va, vb, b, m in zip(
-            images.variance, reference.variance, reference.mean, masks, strict=False
+            images.variance, reference.variance, reference.mean, masks, strict=True
         )
     ]
     return float(np.mean(floors))
@@ -316,7 +316,7 @@ def _gains(images: Images, reference: Images, masks, color) -> np.ndarray:
         model = np.concatenate([a[..., k].ravel() for a in images.mean])
         target = np.concatenate([b[..., k].ravel() for b in reference.mean])
         weight = np.concatenate([np.broadcast_to(m, a.shape[:2]).ravel()
-                                 for a, m in zip(images.mean, masks, strict=False)])  # fmt: skip
+                                 for a, m in zip(images.mean, masks, strict=True)])  # fmt: skip
         out.append(_best_gain(model, target, weight, hi[k]))
     return np.array(out)
 
