@@ -151,12 +151,22 @@ class FAST_LERP_OT_fit_measured(bpy.types.Operator):
             self.report({"ERROR"}, "Fast Lerp: choose a MERL .binary file first")
             return {"CANCELLED"}
         path = bpy.path.abspath(chosen)
+        wm = context.window_manager
+        steps = []
+
+        def progress(message):  # one line per step of the fit (about 40 with images)
+            steps.append(message)
+            wm.progress_update(min(len(steps), 40))
+
+        wm.progress_begin(0, 40)
         try:
             brdf = merl.read(path)
-            result = fit.fit_measured(brdf, images=self.refine_on_images)
+            result = fit.fit_measured(brdf, images=self.refine_on_images, log=progress)
         except (ValueError, RuntimeError, OSError) as exc:
             self.report({"ERROR"}, f"Fast Lerp: {exc}")
             return {"CANCELLED"}
+        finally:
+            wm.progress_end()
         if node.bl_idname == NODE_IDNAME:
             node.fit_color, node.fit_smoothness = result.color, result.smoothness
             node.fit_residual, node.fit_source = result.residual, node.filepath
