@@ -8,6 +8,8 @@ Mapping (README, "Materials"):
   Multiscatter GGX is ``ggx`` with Cycles' energy compensation (``multiscatter``);
   Beckmann, Ashikhmin-Shirley and anisotropy are rendered as isotropic GGX, with a
   warning.
+- Measured BRDF node (addon/measured.py): ``measured`` with its MERL file (measured.py);
+  without a readable file its fitted Fast Lerp proxy, with a warning.
 - Emission: ``emission`` with its Color and Strength.
 - Principled BSDF: its layers as Cycles 4.x builds them: Metallic 0 is
   ``dielectric`` (the specular layer of IOR, Specular IOR Level, Specular Tint and
@@ -39,6 +41,7 @@ a warning; RGB and Value nodes are read as constants.
 
 from .. import calibration
 from .diagnostics import Warnings, where
+from .measured import MEASURED_IDNAME, describe_measured
 from .sockets import linked_node, rgb, socket_value, uses_nodes
 from .texture import texture_input
 
@@ -150,6 +153,9 @@ def describe_shader_node(node, warnings: Warnings, context: dict) -> dict:
     if idname == NODE_IDNAME:
         s = textured("Smoothness", _unit)
         out = {"type": "lerp", "color": textured("Color", rgb), "smoothness": s}
+        return _with_normal_map(out, node, warnings, context, textures)
+    if idname == MEASURED_IDNAME:
+        out = describe_measured(node, here, warnings)
         return _with_normal_map(out, node, warnings, context, textures)
     if idname == "ShaderNodeBsdfDiffuse":
         if node.inputs["Roughness"].is_linked or value("Roughness") > 0.0:
