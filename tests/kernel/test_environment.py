@@ -2,7 +2,8 @@
 over a diffuse and a glossy surface. Next-event estimation from the luminance x sin(theta)
 table and BSDF sampling alone are two independent estimators of the same image (the first
 tests the table's sampler against its density, the second the map's lookup alone); NEE
-must beat BSDF-only sampling in variance by a measured factor."""
+must beat BSDF-only sampling in variance by a measured factor in most pixels, which a
+table of texel values (dim where the bilinear lookup beside the patch is bright) missed."""
 
 from __future__ import annotations
 
@@ -59,6 +60,11 @@ def test_env_nee_and_bsdf_sampling_agree_and_nee_has_less_variance(material):
     assert res.passed, res.summary()
     ratio = bsdf.variance.mean() / nee.variance.mean()
     assert ratio > 4.0, f"NEE variance only {ratio:.2f}x lower than BSDF sampling"
+    # Per pixel, the median ratio: 99 (diffuse) and 114 (glossy) with the table of the
+    # lookup's half-texel means, 20 and 21 with texel values (fireflies beside the patch).
+    lit = bsdf.variance > 0
+    median = np.median(bsdf.variance[lit] / np.maximum(nee.variance[lit], 1e-30))
+    assert median > 50.0, f"NEE variance only {median:.1f}x lower in the median pixel"
 
 
 def test_the_rotation_turns_the_map_about_z():

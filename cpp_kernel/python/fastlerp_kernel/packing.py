@@ -38,11 +38,34 @@ def _luminance(rgb) -> float:
 # ---- materials, lights, triangles ---------------------------------------------------------------
 
 
+def _bilinear_cells(a: np.ndarray, axis: int, limit: int) -> np.ndarray:
+    """Means of the bilinear interpolation of ``a`` (texel centres at (i + 1/2) / n,
+    repeating, as light/env.h's lookup) over 2n half-texel cells along ``axis``, or
+    over the n texels when 2n exceeds ``limit``, or blocks of texels beyond n."""
+    n = a.shape[axis]
+    left = 0.75 * a + 0.25 * np.roll(a, 1, axis)  # a half texel runs linearly
+    right = 0.75 * a + 0.25 * np.roll(a, -1, axis)  # from one centre to the next
+    if 2 * n <= limit:
+        return np.stack([left, right], axis=axis + 1).reshape(
+            a.shape[:axis] + (2 * n,) + a.shape[axis + 1 :]
+        )
+    texel = 0.5 * (left + right)
+    if n <= limit:
+        return texel
+    starts = (np.arange(limit) * n) // limit
+    sizes = np.diff(np.append(starts, n)).reshape((-1,) + (1,) * (a.ndim - 1 - axis))
+    return np.add.reduceat(texel, starts, axis=axis) / sizes
+
+
 def env_table(scene: Scene) -> tuple[np.ndarray, int, int]:
     """The world's environment-map sampling table as texel words (light/env.h: the
     marginal CDF, the conditional CDFs, the density over (u, v) of mean 1) and its
-    size (w, h); empty without a map. Cells average the image's luminance in blocks
-    (at most ENV_TABLE_MAX), weighted by sin(theta) at the cell's centre."""
+    size (w, h); empty without a map. A cell holds the mean luminance of the map as
+    the kernel looks it up (bilinear) over the cell, times the mean sin(theta) of
+    its row: half-texel cells while the table fits ENV_TABLE_MAX, blocks of texels
+    beyond. Texel values alone would give the half texel beside a bright texel,
+    which the lookup lights by up to half its radiance, the density of its dim
+    texel: rare light samples there of L / pdf hundreds of times the mean."""
     if "texture" not in scene.world:
         return np.zeros(0, np.uint32), 0, 0
     tex = scene.textures[scene.world["texture"]]
@@ -52,19 +75,14 @@ def env_table(scene: Scene) -> tuple[np.ndarray, int, int]:
     if tex.colorspace == "srgb":
         px = np.where(px < 0.04045, np.maximum(px, 0) / 12.92, ((px + 0.055) / 1.055) ** 2.4)
     lum = np.maximum(px @ np.array([0.2126, 0.7152, 0.0722]), 0.0)
-    ih, iw = lum.shape
-    w, h = min(iw, ENV_TABLE_MAX[0]), min(ih, ENV_TABLE_MAX[1])
-    cols = np.add.reduceat(lum, (np.arange(w) * iw) // w, axis=1) / np.diff(
-        np.append((np.arange(w) * iw) // w, iw)
-    )
-    cells = (
-        np.add.reduceat(cols, (np.arange(h) * ih) // h, axis=0)
-        / np.diff(np.append((np.arange(h) * ih) // h, ih))[:, None]
-    )
-    theta = math.pi * (1.0 - (np.arange(h) + 0.5) / h)  # row 0 at v = 0: the nadir
-    f = cells * np.sin(theta)[:, None]
+    cells = _bilinear_cells(_bilinear_cells(lum, 1, ENV_TABLE_MAX[0]), 0, ENV_TABLE_MAX[1])
+    h, w = cells.shape
+    # the mean of sin(theta) over row j, theta = pi (1 - v): row 0 at v = 0, the nadir
+    edges = np.cos(math.pi * (1.0 - np.arange(h + 1) / h))
+    sin_mean = (edges[1:] - edges[:-1]) * h / math.pi
+    f = cells * sin_mean[:, None]
     if not f.sum() > 0:
-        f = np.ones_like(f) * np.sin(theta)[:, None]  # a black map: sample uniformly
+        f = np.ones_like(f) * sin_mean[:, None]  # a black map: sample uniformly
     rows = f.sum(axis=1)
     marginal = np.concatenate([[0.0], np.cumsum(rows)]) / rows.sum()
     cond = np.zeros((h, w + 1))
