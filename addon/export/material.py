@@ -181,7 +181,7 @@ def _with_normal_map(out: dict, node, warnings: Warnings, context: dict, texture
         warnings.add(f"{src_here}: a linked Strength is rendered with its own value")
     tex = None
     if textures is not None:
-        tex = texture_input(src.inputs["Color"], warnings, context, textures)
+        tex = texture_input(src.inputs["Color"], warnings, context, textures, factors=False)
     if tex is None:
         if src.inputs["Color"].is_linked:
             warnings.add(
@@ -193,8 +193,17 @@ def _with_normal_map(out: dict, node, warnings: Warnings, context: dict, texture
             f"{src_here}: the tangents' UV map differs from the image's; the image's is used"
         )
     tex["strength"] = max(float(src.inputs["Strength"].default_value), 0.0)
-    out["normal_map"] = tex
+    _set_normal_map(out, tex)
     return out
+
+
+def _set_normal_map(out: dict, tex: dict) -> None:
+    """The normal map on every leaf of ``out`` (a Principled's mix of layers: each)."""
+    if out["type"] in ("mix", "add"):
+        _set_normal_map(out["a"], tex)
+        _set_normal_map(out["b"], dict(tex))
+    else:
+        out["normal_map"] = tex
 
 
 def _unit(x) -> float:
@@ -230,7 +239,7 @@ def _principled(node, value, textured, here: str, warnings: Warnings) -> dict:
         warnings.add(f"{here}: Alpha below 1 is not rendered (opaque)")
     # Metallic mixes the metal (GGX of the base colour) over the dielectric base.
     metal = {"type": "ggx", "color": color, "roughness": textured("Roughness", _unit)}
-    base = {"type": "diffuse", "color": color}
+    base = {"type": "diffuse", "color": dict(color) if isinstance(color, dict) else color}
     if metallic == 1.0:
         out = metal
     elif metallic == 0.0:

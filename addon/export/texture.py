@@ -13,6 +13,12 @@ What is read (README, "What is exported"):
   rotation, scale) in front of one of these.
 - Separate Color (RGB mode) or Separate RGB between the image and the input: one
   channel.
+- Multiply nodes between that and the input, as glTF's importer writes its colour,
+  roughness and metallic factors: a Mix (Color) or MixRGB set to Multiply with the
+  image on A (or on B at Factor 1) and a constant on the other side, a Math node set to
+  Multiply by a constant; the texture input carries their product as its "factor". A
+  Color Attribute (vertex colours) as the other side is not rendered (white), with a
+  warning.
 - A missing or empty image renders Blender's magenta with a warning naming the
   file; non-finite texels (NaN in an EXR) render black, with a warning.
 """
@@ -20,7 +26,7 @@ What is read (README, "What is exported"):
 import numpy as np
 
 from .diagnostics import Warnings, where
-from .sockets import linked_node
+from .sockets import CONSTANT_NODES, linked_node
 
 MAGENTA = np.array([[[255, 0, 255, 255]]], np.uint8)
 INTERPOLATIONS = {"Linear": "linear", "Closest": "closest"}
@@ -28,6 +34,8 @@ EXTENSIONS = {"REPEAT": "repeat", "EXTEND": "extend", "CLIP": "clip"}
 SEPARATE_IDNAMES = {"ShaderNodeSeparateColor", "ShaderNodeSeparateRGB"}
 CHANNEL_OF_OUTPUT = {"Red": "r", "Green": "g", "Blue": "b", "R": "r", "G": "g", "B": "b"}
 IDENTITY = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]]
+MIX_IDNAMES = {"ShaderNodeMix", "ShaderNodeMixRGB"}
+ATTRIBUTE_IDNAMES = {"ShaderNodeVertexColor", "ShaderNodeAttribute"}
 
 
 class TextureTable:
@@ -149,10 +157,88 @@ def _vector_source(node, warnings: Warnings, here: str):
     return mapping, None
 
 
-def texture_input(socket, warnings: Warnings, context: dict, textures: TextureTable):
-    """The kernel texture input feeding ``socket`` (with its "uv_map"), or None when
-    no Image Texture (through Separate Color) feeds it."""
+def _constant(socket):
+    """The constant value of an input socket (its own, or an RGB or Value node's), as
+    three floats; None when something else feeds it."""
     feeder = linked_node(socket)
+    if feeder is not None:
+        if feeder[0].bl_idname not in CONSTANT_NODES or feeder[0].mute:
+            return None
+        socket = feeder[1]
+    value = socket.default_value
+    try:
+        return np.array(list(value)[:3], np.float64)
+    except TypeError:
+        return np.full(3, float(value))
+
+
+def _multiply_operands(node):
+    """(the texture's side, the factor of the other side or None when it is not
+    constant, that side's socket) of a Multiply node, or None for any other node. A Mix
+    multiplies A by (1 - f) + f B, a Multiply of B only at Factor 1."""
+    if node.mute:
+        return None
+    if node.bl_idname == "ShaderNodeMath":
+        if node.operation != "MULTIPLY":
+            return None
+        a, b = node.inputs[0], node.inputs[1]
+        return (a, _constant(b), b) if a.is_linked else (b, _constant(a), a)
+    if node.bl_idname not in MIX_IDNAMES or node.blend_type != "MULTIPLY":
+        return None
+    if node.bl_idname == "ShaderNodeMix":
+        if node.data_type != "RGBA":
+            return None
+        sockets = {s.name: s for s in node.inputs if s.type in ("RGBA", "VALUE")
+                   and (s.name == "Factor") == (s.type == "VALUE")}  # fmt: skip
+        fac, a, b = sockets["Factor"], sockets["A"], sockets["B"]
+    else:
+        fac, a, b = node.inputs["Fac"], node.inputs["Color1"], node.inputs["Color2"]
+    f = _constant(fac)
+    if f is None:
+        return a if a.is_linked else b, None, fac
+    f = min(max(float(f[0]), 0.0), 1.0)
+    if a.is_linked or not b.is_linked:
+        other = _constant(b)
+        return a, None if other is None else (1.0 - f) + f * other, b
+    other = _constant(a)
+    return b, None if other is None or f < 1.0 else other, a
+
+
+def _through_multiplies(feeder, warnings: Warnings, context: dict):
+    """(the feeder behind the Multiply nodes in front of it, their product (3,)), or
+    (None, None) where a Multiply's other side is neither constant nor vertex colours."""
+    factor = np.ones(3)
+    while feeder is not None:
+        node, _ = feeder
+        operands = _multiply_operands(node)
+        if operands is None:
+            return feeder, factor
+        side, value, other = operands
+        here = where(**context, node_name=node.name)
+        if value is None:
+            source = linked_node(other)
+            if source is None or source[0].bl_idname not in ATTRIBUTE_IDNAMES:
+                return None, None
+            warnings.add(f'{here}: "{source[0].name}" ({source[0].bl_label}, vertex colours) '
+                         f"is not rendered; the image is multiplied by white")  # fmt: skip
+            value = np.ones(3)
+        if getattr(node, "use_clamp", False) or getattr(node, "clamp_result", False):
+            if np.any(value > 1.0):
+                warnings.add(f"{here}: Clamp is not rendered")
+        factor = factor * value
+        feeder = linked_node(side)
+    return None, None
+
+
+def texture_input(socket, warnings: Warnings, context: dict, textures: TextureTable,
+                  factors: bool = True):  # fmt: skip
+    """The kernel texture input feeding ``socket`` (with its "uv_map"), or None when
+    no Image Texture (through Separate Color and, with ``factors``, Multiply nodes)
+    feeds it."""
+    feeder = linked_node(socket)
+    factor = np.ones(3)
+    if factors:
+        feeder, factor = _through_multiplies(feeder, warnings, context)
     if feeder is None:
         return None
     node, out = feeder
@@ -187,7 +273,7 @@ def texture_input(socket, warnings: Warnings, context: dict, textures: TextureTa
         index = textures.missing(here)
     else:
         index = textures.index(node.image, here)
-    return {
+    out = {
         "texture": index,
         "channel": channel,
         "interpolation": interpolation,
@@ -195,3 +281,12 @@ def texture_input(socket, warnings: Warnings, context: dict, textures: TextureTa
         "mapping": mapping,
         "uv_map": uv_map,
     }
+    if np.any(factor != 1.0):
+        if socket.type == "RGBA":
+            out["factor"] = [max(float(c), 0.0) for c in factor]
+        else:
+            if np.ptp(factor) > 0.0:
+                warnings.add(f"{here}: a coloured factor on a scalar input renders with its "
+                             f"luminance")  # fmt: skip
+            out["factor"] = float(factor @ [0.2126, 0.7152, 0.0722])
+    return out

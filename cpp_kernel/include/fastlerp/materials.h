@@ -49,8 +49,19 @@ struct MaterialParams {
   float u_rest; /* the selection uniform, remapped to a fresh one */
 };
 
+/* A colour input: its texture's value times the stored colour (a Multiply
+ * node's factor, 1 without one), or the stored colour alone. */
+FL_FN vec3 material_color_input(FL_KG_DECL uint ref, vec2 uv, vec3 c) {
+  return ref == FL_NO_TEXTURE ? c : texture_color(FL_KG ref, uv, c) * c;
+}
+
+/* A scalar input: its texture's value times the stored factor, or x alone. */
+FL_FN float material_scalar_input(FL_KG_DECL uint ref, vec2 uv, float x) {
+  return ref == FL_NO_TEXTURE ? x : texture_scalar(FL_KG ref, uv, x) * x;
+}
+
 /* The parameters of material m at texture coordinates uv: each input its
- * texture's value or its constant; GGX's roughness r becomes alpha = r^2, as
+ * texture's value (times its factor) or its constant; GGX's roughness r becomes alpha = r^2, as
  * Blender's Glossy BSDF. MIX and ADD trees resolve to one leaf, picked with
  * u: a Mix Shader's child b with probability f (weight 1, the mix is exact
  * in expectation), an Add Shader's children with probability 1/2 each and
@@ -65,7 +76,7 @@ FL_FN MaterialParams material_resolve(FL_KG_DECL Material m, vec2 uv, float u) {
     if (m.type != FL_MATERIAL_MIX && m.type != FL_MATERIAL_ADD) break;
     float f = 0.5f;
     if (m.type == FL_MATERIAL_MIX) {
-      f = texture_scalar(FL_KG m.param_tex, uv, m.param);
+      f = material_scalar_input(FL_KG m.param_tex, uv, m.param);
       f = f >= 0.0f ? min(f, 1.0f) : 0.0f; /* NaN: 0 */
     } else {
       weight = weight * 2.0f;
@@ -82,8 +93,8 @@ FL_FN MaterialParams material_resolve(FL_KG_DECL Material m, vec2 uv, float u) {
     m = FL_FETCH(materials, next);
   }
   mp.kind = m.type;
-  mp.color = max(texture_color(FL_KG m.color_tex, uv, m.color), vec3(0.0f)) * weight;
-  mp.param = clamp(texture_scalar(FL_KG m.param_tex, uv, m.param), 0.0f, 1.0f);
+  mp.color = max(material_color_input(FL_KG m.color_tex, uv, m.color), vec3(0.0f)) * weight;
+  mp.param = clamp(material_scalar_input(FL_KG m.param_tex, uv, m.param), 0.0f, 1.0f);
   if (!(mp.param >= 0.0f)) mp.param = 0.0f; /* NaN texel */
   if (m.type == FL_MATERIAL_GGX) mp.param = mp.param * mp.param;
   mp.normal_tex = m.normal_tex;

@@ -62,8 +62,10 @@ if set(KINDS) != set(_core.MATERIAL_KINDS):
     )
 
 
-def check_texture_input(where: str, t: dict, default_channel: str) -> dict:
-    """A checked texture input (the texture index is checked by Scene.validate)."""
+def check_texture_input(where: str, t: dict, default_channel: str, factor=None) -> dict:
+    """A checked texture input (the texture index is checked by Scene.validate); its
+    optional "factor" (a Multiply node after the image) is checked by ``factor``, None
+    where the input takes none."""
     index = t.get("texture")
     if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or index < 0:
         raise ValueError(f"{where}.texture must be a texture index, got {index!r}")
@@ -77,20 +79,25 @@ def check_texture_input(where: str, t: dict, default_channel: str) -> dict:
     mapping = np.asarray(t.get("mapping", IDENTITY_MAPPING), np.float64)
     if mapping.shape != (2, 4) or not np.all(np.isfinite(mapping)):
         raise ValueError(f"{where}.mapping must be 2x4 finite numbers")
-    return {
+    out = {
         "texture": int(index),
         "channel": choice("channel", tuple(CHANNELS), default_channel),
         "interpolation": choice("interpolation", INTERPOLATIONS, "linear"),
         "extension": choice("extension", EXTENSIONS, "repeat"),
         "mapping": mapping.tolist(),
     }
+    if "factor" in t:
+        if factor is None:
+            raise ValueError(f"{where}.factor: this texture input takes no factor")
+        out["factor"] = factor(f"{where}.factor", t["factor"])
+    return out
 
 
-def _input(where, value, kind: Kind, check, default_channel):
+def _input(where, value, kind: Kind, check, default_channel, factor=None):
     if isinstance(value, dict):
         if not kind.textured:
             raise ValueError(f"{where}: this material kind takes no texture here")
-        return check_texture_input(where, value, default_channel)
+        return check_texture_input(where, value, default_channel, factor)
     return check(value)
 
 
@@ -106,7 +113,7 @@ def check_material(where: str, m: dict, depth: int = 0) -> dict:
     for key, (default, lo, hi) in row.params.items():
         here = f"{where}.{key}"
         check = functools.partial(number, here, lo=lo, hi=hi)
-        out[key] = _input(here, m.get(key, default), row, check, "rgb")
+        out[key] = _input(here, m.get(key, default), row, check, "rgb", number)
     if row.children:
         if depth >= MAX_DEPTH:
             raise ValueError(f"{where}: shader mixes nest deeper than {MAX_DEPTH}")
@@ -124,7 +131,7 @@ def check_material(where: str, m: dict, depth: int = 0) -> dict:
             )
         return out
     color = m.get("color", [0.8, 0.8, 0.8])
-    out["color"] = _input(f"{where}.color", color, row, lambda v: rgb(where, v), "rgb")
+    out["color"] = _input(f"{where}.color", color, row, lambda v: rgb(where, v), "rgb", rgb)
     if "emission" in m:
         out["emission"] = rgb(f"{where}.emission", m["emission"])
     if "normal_map" in m:
@@ -201,6 +208,7 @@ def pack_materials(materials: list[dict]) -> tuple[np.ndarray, np.ndarray]:
         for key in kind.params:
             if isinstance(m[key], dict):
                 row["param_tex"] = texture(m[key])
+                row["param"] = m[key].get("factor", 1.0)  # materials.h: texture x param
             else:
                 row["param"] = kind.param(m)
         if kind.children:
@@ -211,6 +219,7 @@ def pack_materials(materials: list[dict]) -> tuple[np.ndarray, np.ndarray]:
             return
         if isinstance(m["color"], dict):
             row["color_tex"] = texture(m["color"])
+            row["color"] = m["color"].get("factor", [1.0, 1.0, 1.0])  # texture x color
         else:
             row["color"] = m["color"]
         if "normal_map" in m:

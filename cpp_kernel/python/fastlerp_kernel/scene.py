@@ -30,8 +30,9 @@ A scene holds:
     input ``{"texture": index into textures, "channel": "rgb" | "r" | "g" |
     "b" | "a" (rgb: the colour, or its luminance for a scalar), "interpolation":
     "linear" | "closest", "extension": "repeat" | "extend" | "clip",
-    "mapping": 2x4 rows giving (u', v') = M (u, v, 0, 1)}``, as Blender's Image
-    Texture node behind a Mapping node.
+    "mapping": 2x4 rows giving (u', v') = M (u, v, 0, 1), "factor": rgb for a
+    colour, a number for a scalar (default 1)}``, as Blender's Image Texture node
+    behind a Mapping node and before a Multiply node (the value times the factor).
     ``"normal_map"``: a texture input with a ``"strength"`` (default 1): a
     tangent-space normal map as Blender's Normal Map node, the tangent from the
     mesh's uvs (per triangle: dp/du).
