@@ -735,11 +735,13 @@ def assert_same_image(a, var_a, b, var_b, dof_b, *, alpha=1e-3, rel=0.01, label=
     comes from many samples (infinite degrees of freedom), ``b``'s from
     ``dof_b + 1`` independent renders. Each pixel and channel is a Welch t-test
     at the Sidak-corrected level of family-wise ``alpha``; the image means must
-    also agree within ``rel``.
+    also agree within ``rel``. A pixel whose noise is below float32's rounding of its
+    value (a constant background seen through the box filter) is compared as
+    noiseless, within 1e-4: its t statistic would measure rounding, not bias.
     """
     a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
     var = np.asarray(var_a, np.float64) + np.asarray(var_b, np.float64)
-    exact = var <= 0.0
+    exact = var <= (1e-6 * (1.0 + np.abs(b))) ** 2
     assert np.all(
         np.abs(a - b)[exact] <= 1e-4 * (1.0 + np.abs(b[exact]))
     ), f"{label}: noiseless pixels differ"
