@@ -131,6 +131,30 @@ def test_a_texture_channel_drives_the_glossy_roughness():
     assert right < 0.97, right
 
 
+def test_a_texture_inputs_factor_multiplies_its_value():
+    # glTF's colour and roughness factors (Multiply nodes after the image): a white
+    # texture times (0.5, 0.25, 1) under a white world, and a roughness texture of 1
+    # times 0 (a mirror: the white world) against the same texture alone (rough: darker).
+    white = np.full((2, 2, 4), 255, np.uint8)
+    tinted = {"texture": 0, "interpolation": "closest", "factor": [0.5, 0.25, 1.0]}
+    r = fk.render(textured_plane_scene({"type": "diffuse", "color": tinted}, white,
+                                       "non-color", 4, 4), samples=16, max_bounces=1)  # fmt: skip
+    np.testing.assert_allclose(r.combined[..., :3].mean(axis=(0, 1)), [0.5, 0.25, 1.0], rtol=1e-4)
+    rough = {"texture": 0, "channel": "g", "interpolation": "closest"}
+    images = []
+    for factor in (None, 0.0):
+        tex = dict(rough) if factor is None else dict(rough, factor=factor)
+        scene = textured_plane_scene({"type": "ggx", "color": [1, 1, 1], "roughness": tex},
+                                     white, "non-color", 4, 4)  # fmt: skip
+        images.append(fk.render(scene, samples=64, max_bounces=1, seed=2).combined[..., 0].mean())
+    assert images[0] < 0.97 and abs(images[1] - 1.0) < 1e-3, images
+    with pytest.raises(ValueError, match="normal_map.factor: this texture input takes no factor"):
+        fk.Scene().add_material({"type": "diffuse",
+                                 "normal_map": {"texture": 0, "factor": 2.0}})  # fmt: skip
+    with pytest.raises(ValueError, match=r"color.factor: colour"):
+        fk.Scene().add_material({"type": "diffuse", "color": {"texture": 0, "factor": -1.0}})
+
+
 def test_a_mesh_without_uvs_reads_the_texture_at_the_origin():
     scene = textured_scene(checker_image(4), "non-color", IDENTITY, "closest", "repeat")
     scene.meshes[0].uvs = None
