@@ -12,10 +12,11 @@ addon/compare/kernel.coverage) and overall it prints:
   the floor is noise;
 - the bias (sum FAST_LERP - sum Cycles) / sum Cycles with its standard error.
 
-Variants take away, one after the other, what FAST_LERP does not render yet, so that each
-drop of the error is that cause's share: "as imported"; "no specular layer" (Principled's
-Specular IOR Level 0 in Cycles); "+ single-scatter GGX"; "+ white metal" (Principled's
-metallic Fresnel is 1 at every angle for a white metal).
+Variants take away from the file both engines render, one after the other, the parts of
+Principled that FAST_LERP lacked before the Principled layers landed, so that each drop of
+the error was that cause's share (README gives those figures); now each must agree too: "as
+imported"; "no specular layer" (Specular IOR Level 0); "+ single-scatter GGX"; "+ white
+metal" (the metallic Fresnel is 1 at every angle for a white metal).
 
     HOME=$(mktemp -d) .venv/bin/python -m bench.asset [--width 80] [--height 60]
         [--samples 1024] [--cycles-samples 1024] [--variants all|imported] [--write]

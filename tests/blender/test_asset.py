@@ -76,30 +76,11 @@ def test_the_imported_asset_exports_every_input_without_a_warning(fresh, extensi
     assert len(out.scene.textures) == 9
 
 
-def _without_what_fast_lerp_lacks():
-    """The asset as FAST_LERP renders it until the Principled layers land (issue 12): every
-    Principled BSDF without its dielectric specular layer and with single-scatter GGX, and
-    the metal white, where Principled's metallic Fresnel (F82 tint, brighter toward grazing
-    angles) is 1 at every angle: with the brass colour the top and bottom of the sphere,
-    seen at grazing angles, are 7-20% brighter in Cycles."""
-    for mat in bpy.data.materials:
-        for node in mat.node_tree.nodes if mat.node_tree else ():
-            if node.bl_idname == "ShaderNodeBsdfPrincipled":
-                node.distribution = "GGX"
-                node.inputs["Specular IOR Level"].default_value = 0.0
-    brass = bpy.data.materials["Brass"].node_tree
-    base_color = brass.nodes["Principled BSDF"].inputs["Base Color"]
-    for link in list(base_color.links):
-        brass.links.remove(link)
-    base_color.default_value = (1.0, 1.0, 1.0, 1.0)
-
-
 @pytest.mark.parametrize("fmt", asset_scene.FORMATS)
 def test_the_imported_asset_renders_as_cycles_renders_it(fresh, asset_files, fmt):
     def staged():
         scene = asset_scene.import_asset(asset_files[fmt])
         asset_scene.stage(scene, 32, 24)
-        _without_what_fast_lerp_lacks()
         return scene
 
     reference, var_ref, dof = fresh.cycles_reference(staged(), CYCLES_SAMPLES, BOUNCES)
