@@ -232,15 +232,23 @@ def test_textured_scene_file_round_trips_and_version_1_files_still_load(tmp_path
         fk.Scene.load(tmp_path / "v99.npz")
 
 
+# A diffuse lobe: the Diffuse BSDF, and a Principled's diffuse base (its specular layer off
+# by Specular IOR Level 0), which Cycles' bump shadowing weighs as a Diffuse BSDF.
+DIFFUSE_LOBES = {"diffuse": {"type": "diffuse"},
+                 "principled_base": {"type": "dielectric", "specular_ior_level": 0.0}}  # fmt: skip
+
+
 @pytest.mark.parametrize("mirrored", [False, True], ids=["uv", "uv_mirrored"])
 @pytest.mark.parametrize("strength", [1.0, 0.5])
+@pytest.mark.parametrize("lobe", list(DIFFUSE_LOBES))
 def test_normal_map_tilts_the_diffuse_shading_normal_as_blenders_normal_map_node(
-    mirrored, strength
+    mirrored, strength, lobe
 ):
     # A constant tangent-space normal (sin 30, 0, cos 30) on a plane lit by a sun of
     # irradiance E: radiance albedo E / pi max(0, n'.l) G1, n' built on the tangent
     # dp/du (mirrored uvs flip it and the bitangent sign keeps the map's y) and
-    # blended toward the geometric normal by the strength, as Cycles.
+    # blended toward the geometric normal by the strength, as Cycles. The Principled
+    # base lacked G1 (shadowing weighed the Diffuse BSDF alone): 1.5% too bright here.
     tilt = np.radians(30)
     px = np.zeros((1, 1, 4), np.uint8)
     px[0, 0] = [
@@ -251,8 +259,8 @@ def test_normal_map_tilts_the_diffuse_shading_normal_as_blenders_normal_map_node
     ]
     c = px[0, 0, :3] / 255.0 * 2 - 1
     scene = textured_plane_scene(
-        {"type": "diffuse", "color": [0.8, 0.8, 0.8],
-         "normal_map": {"texture": 0, "interpolation": "closest", "strength": strength}},
+        dict(DIFFUSE_LOBES[lobe], color=[0.8, 0.8, 0.8],
+             normal_map={"texture": 0, "interpolation": "closest", "strength": strength}),
         px, "non-color", 4, 4,
     )  # fmt: skip
     if mirrored:
@@ -274,6 +282,29 @@ def test_normal_map_tilts_the_diffuse_shading_normal_as_blenders_normal_map_node
     np.testing.assert_allclose(r.combined[..., :3], want, rtol=2e-3)
     flat = 0.8 * 3.0 / np.pi * light[2]
     assert abs(want - flat) > 0.05 * flat, "the map must change the shading"
+
+
+def test_a_normal_mapped_principled_dielectric_renders_alike_with_and_without_nee():
+    # The bump shadowing of a dielectric's base and the sign test of its specular
+    # layer, in NEE (each lobe's part of f) and in BSDF sampling (the lobe drawn):
+    # the two estimators of one image agree.
+    px = np.zeros((8, 8, 4), np.uint8)
+    x = (np.arange(8) + 0.5) / 8
+    px[..., 0] = np.round(255 * (0.5 + 0.4 * np.sin(2 * np.pi * x)))[None, :]
+    px[..., 1], px[..., 2], px[..., 3] = 128, 230, 255
+    scene = textured_plane_scene(
+        {"type": "dielectric", "color": [0.7, 0.6, 0.5], "roughness": 0.4,
+         "normal_map": {"texture": 0, "strength": 1.0}}, px, "non-color", 8, 8,
+    )  # fmt: skip
+    scene.set_world([0.2, 0.2, 0.2])
+    scene.add_light({"type": "sun", "direction": [-0.6, 0.2, -0.77], "strength": 3.0,
+                     "angle": 0.3})  # fmt: skip
+    prepared = fk.prepare(scene)
+    nee = fk.render(prepared, samples=1024, max_bounces=1, mode="nee", seed=1)
+    bsdf = fk.render(prepared, samples=8192, max_bounces=1, mode="paper", seed=2)
+    res = z_test_images(nee.combined[..., :3], nee.variance, nee.count[..., None],
+                        bsdf.combined[..., :3], bsdf.variance, bsdf.count[..., None])  # fmt: skip
+    assert res.passed, res.summary()
 
 
 def test_an_8k_image_renders_and_its_memory_is_reported():

@@ -263,8 +263,11 @@ FL_FN PathSample path_trace(FL_KG_DECL uint px, uint py, uint sample_index) {
       LightSample ls = light_sample(FL_KG xo, n, vec3(ul.pick, ul.position.x, ul.position.y));
       if (ls.valid && dot(ls.wi, ng) > 0.0f) {
         vec3 wi_l = vec3(dot(ls.wi, t), dot(ls.wi, bt), dot(ls.wi, n));
-        vec3 f = material_eval(m, wo_l, wi_l, ul.lerp_jitter) *
-                 bump_shadowing(sp, n, ls.wi, diffuse, true);
+        /* bump shadowing: its sign test on every lobe, its G1 on the diffuse ones */
+        vec3 f_diffuse = material_eval_diffuse(m, wo_l, wi_l);
+        vec3 f = (material_eval(m, wo_l, wi_l, ul.lerp_jitter) - f_diffuse) *
+                     bump_shadowing(sp, n, ls.wi, false, true) +
+                 f_diffuse * bump_shadowing(sp, n, ls.wi, true, true);
         if (max(max(f.x, f.y), f.z) > 0.0f) {
           float dist = ls.dist < FL_FLT_MAX ? ls.dist * 0.9999f : FL_FLT_MAX;
           Hit shadow = scene_intersect(FL_KG xo, ls.wi, 0.0f, dist, true);
@@ -284,7 +287,9 @@ FL_FN PathSample path_trace(FL_KG_DECL uint px, uint py, uint sample_index) {
       break;
     vec3 wi = normalize(t * bs.wi.x + bt * bs.wi.y + n * bs.wi.z);
     if (dot(wi, ng) <= 0.0f) break; /* below the true surface: absorbed */
-    throughput = throughput * bs.weight * bump_shadowing(sp, n, wi, diffuse, false);
+    bool diffuse_lobe = diffuse || (m.kind == FL_MATERIAL_DIELECTRIC &&
+                                    (bs.flags & FL_SAMPLE_GLOSSY) == 0u); /* its base */
+    throughput = throughput * bs.weight * bump_shadowing(sp, n, wi, diffuse_lobe, false);
     /* Cycles' glossy label is the lobe that drew the direction; Fast Lerp at s = 0 is diffuse. */
     if ((bs.flags & FL_SAMPLE_GLOSSY) != 0u)
       glossy_bounces++;

@@ -222,6 +222,15 @@ FL_FN vec3 material_eval(MaterialParams m, vec3 wo, vec3 wi, float jitter) {
   }
 }
 
+/* The part of material_eval from diffuse lobes (DIFFUSE, a DIELECTRIC's base): the
+ * part Cycles' bump shadowing term weighs (shading.h, bump_shadowing). */
+FL_FN vec3 material_eval_diffuse(MaterialParams m, vec3 wo, vec3 wi) {
+  if (m.kind == FL_MATERIAL_DIFFUSE) return m.color * bsdf_cosine_pdf(wi);
+  if (m.kind != FL_MATERIAL_DIELECTRIC) return vec3(0.0f);
+  PrincipledLayer l = principled_layer(m.param, abs(wo.z), m.ior, m.tint, material_multiscatter(m));
+  return m.color * (l.base_weight * bsdf_cosine_pdf(wi));
+}
+
 /* Density per steradian of a specular lobe (GGX, or the Fast Lerp proxy density). */
 FL_FN float material_specular_pdf(MaterialParams m, vec3 wo, vec3 wi) {
   if (material_lerp_specular(m))
