@@ -265,7 +265,7 @@ FL_FN PathSample path_trace(FL_KG_DECL uint px, uint py, uint sample_index) {
         vec3 wi_l = vec3(dot(ls.wi, t), dot(ls.wi, bt), dot(ls.wi, n));
         /* bump shadowing: its sign test on every lobe, its G1 on the diffuse ones */
         vec3 f_diffuse = material_eval_diffuse(m, wo_l, wi_l);
-        vec3 f = (material_eval(m, wo_l, wi_l, ul.lerp_jitter) - f_diffuse) *
+        vec3 f = (material_eval(FL_KG m, wo_l, wi_l, ul.lerp_jitter) - f_diffuse) *
                      bump_shadowing(sp, n, ls.wi, false, true) +
                  f_diffuse * bump_shadowing(sp, n, ls.wi, true, true);
         if (max(max(f.x, f.y), f.z) > 0.0f) {
@@ -273,7 +273,7 @@ FL_FN PathSample path_trace(FL_KG_DECL uint px, uint py, uint sample_index) {
           Hit shadow = scene_intersect(FL_KG xo, ls.wi, 0.0f, dist, true);
           ps.rays++;
           if (shadow.prim == FL_NO_HIT) {
-            float w = ls.delta ? 1.0f : fl_mis_power(ls.pdf, material_mis_pdf(m, wo_l, wi_l));
+            float w = ls.delta ? 1.0f : fl_mis_power(ls.pdf, material_mis_pdf(FL_KG m, wo_l, wi_l));
             ps.radiance =
                 ps.radiance +
                 fl_clamp_light(FL_KG throughput * f * ls.radiance * (w / ls.pdf), bounce == 0u);
@@ -282,7 +282,7 @@ FL_FN PathSample path_trace(FL_KG_DECL uint px, uint py, uint sample_index) {
       }
     }
 
-    MaterialSample bs = material_sample(m, wo_l, ub.bsdf);
+    MaterialSample bs = material_sample(FL_KG m, wo_l, ub.bsdf);
     if (bs.flags == FL_SAMPLE_ABSORBED || !(max(max(bs.weight.x, bs.weight.y), bs.weight.z) > 0.0f))
       break;
     vec3 wi = normalize(t * bs.wi.x + bt * bs.wi.y + n * bs.wi.z);
@@ -297,7 +297,7 @@ FL_FN PathSample path_trace(FL_KG_DECL uint px, uint py, uint sample_index) {
       diffuse_bounces++;
     use_mis = (bs.flags & FL_SAMPLE_DELTA) == 0u;
     /* Only MIS reads it: the paper's mode never pays for the lerp density. */
-    bsdf_pdf = (use_mis && nee) ? material_mis_pdf(m, wo_l, bs.wi) : 0.0f;
+    bsdf_pdf = (use_mis && nee) ? material_mis_pdf(FL_KG m, wo_l, bs.wi) : 0.0f;
     prev_n = n;
 
     if (bounce >= FL_RR_START_BOUNCE) {
