@@ -39,6 +39,8 @@ input (Strength constant). Bump and other normal sources are warned about. Input
 a warning; RGB and Value nodes are read as constants.
 """
 
+import copy
+
 from .. import calibration
 from .diagnostics import Warnings, where
 from .measured import MEASURED_IDNAME, describe_measured
@@ -169,7 +171,7 @@ def describe_shader_node(node, warnings: Warnings, context: dict) -> dict:
         color = rgb(value("Color")) if nested else textured("Color", rgb)
         out = {"type": "emission", "color": color, "strength": max(value("Strength"), 0.0)}
         if isinstance(color, dict):  # the image's colour times the strength
-            out.update(color=[1.0, 1.0, 1.0], emission_color=color)
+            out.update(color=color.pop("factor", [1.0, 1.0, 1.0]), emission_color=color)
         return out
     if idname in ("ShaderNodeMixShader", "ShaderNodeAddShader"):
         return _mix(node, textured, here, warnings, dict(inner, nested=True))
@@ -231,7 +233,7 @@ def _with_normal_map(out: dict, node, warnings: Warnings, context: dict, texture
         warnings.add(f"{src_here}: a linked Strength is rendered with its own value")
     tex = None
     if textures is not None:
-        tex = texture_input(src.inputs["Color"], warnings, context, textures)
+        tex = texture_input(src.inputs["Color"], warnings, context, textures, factors=False)
     if tex is None:
         if src.inputs["Color"].is_linked:
             warnings.add(
@@ -243,8 +245,17 @@ def _with_normal_map(out: dict, node, warnings: Warnings, context: dict, texture
             f"{src_here}: the tangents' UV map differs from the image's; the image's is used"
         )
     tex["strength"] = max(float(src.inputs["Strength"].default_value), 0.0)
-    out["normal_map"] = tex
+    _set_normal_map(out, tex)
     return out
+
+
+def _set_normal_map(out: dict, tex: dict) -> None:
+    """The normal map on every leaf of ``out`` (a Principled's mix of layers: each)."""
+    if out["type"] in ("mix", "add"):
+        _set_normal_map(out["a"], tex)
+        _set_normal_map(out["b"], dict(tex))
+    else:
+        out["normal_map"] = tex
 
 
 def _unit(x) -> float:
@@ -292,8 +303,9 @@ def _principled(
     if "Emission Strength" in node.inputs and value("Emission Strength") > 0.0:
         strength = value("Emission Strength")
         glow = rgb(value("Emission Color")) if nested else textured("Emission Color", rgb)
-        if isinstance(glow, dict):  # the image's colour times the strength
-            emission, emission_color = [strength] * 3, glow
+        if isinstance(glow, dict):  # the image's colour times the strength (and factor)
+            factor = glow.pop("factor", [1.0, 1.0, 1.0])
+            emission, emission_color = [strength * f for f in factor], glow
         else:
             emission = [c * strength for c in glow]
     if "Alpha" in node.inputs and value("Alpha") < 1.0:
@@ -311,7 +323,7 @@ def _principled(
             layer["smoothness"] = s
     metal = dict(layer, type="metal")
     dielectric = dict(
-        layer,
+        copy.deepcopy(layer),  # its own texture inputs: the export pops their UV maps
         type="dielectric",
         ior=max(float(value("IOR")), 1e-5),
         specular_ior_level=max(float(value("Specular IOR Level")), 0.0),

@@ -77,6 +77,17 @@ struct MaterialSample {
 };
 #define FL_SAMPLE_GLOSSY 8u
 
+/* A colour input: its texture's value times the stored colour (a Multiply
+ * node's factor, 1 without one), or the stored colour alone. */
+FL_FN vec3 material_color_input(FL_KG_DECL uint ref, vec2 uv, vec3 c) {
+  return ref == FL_NO_TEXTURE ? c : texture_color(FL_KG ref, uv, c) * c;
+}
+
+/* A scalar input: its texture's value times the stored factor, or x alone. */
+FL_FN float material_scalar_input(FL_KG_DECL uint ref, vec2 uv, float x) {
+  return ref == FL_NO_TEXTURE ? x : texture_scalar(FL_KG ref, uv, x) * x;
+}
+
 /* Emitted radiance of material m at texture coordinates uv: its emission, times its
  * emission texture's colour where it has one (clamped at 0). */
 FL_FN vec3 material_emission(FL_KG_DECL Material m, vec2 uv) {
@@ -115,7 +126,7 @@ FL_FN vec3 triangle_emission_at(FL_KG_DECL uint prim, vec3 y, vec3 constant) {
 }
 
 /* The parameters of material m at texture coordinates uv: each input its
- * texture's value or its constant; GGX's roughness r becomes alpha = r^2, as
+ * texture's value (times its factor) or its constant; GGX's roughness r becomes alpha = r^2, as
  * Blender's Glossy BSDF. MIX and ADD trees resolve to one leaf, picked with
  * u: a Mix Shader's child b with probability f (weight 1, the mix is exact
  * in expectation), an Add Shader's children with probability 1/2 each and
@@ -130,7 +141,7 @@ FL_FN MaterialParams material_resolve(FL_KG_DECL Material m, vec2 uv, float u) {
     if (m.type != FL_MATERIAL_MIX && m.type != FL_MATERIAL_ADD) break;
     float f = 0.5f;
     if (m.type == FL_MATERIAL_MIX) {
-      f = texture_scalar(FL_KG m.param_tex, uv, m.param);
+      f = material_scalar_input(FL_KG m.param_tex, uv, m.param);
       f = f >= 0.0f ? min(f, 1.0f) : 0.0f; /* NaN: 0 */
     } else {
       weight = weight * 2.0f;
@@ -147,8 +158,8 @@ FL_FN MaterialParams material_resolve(FL_KG_DECL Material m, vec2 uv, float u) {
     m = FL_FETCH(materials, next);
   }
   mp.kind = m.type;
-  mp.color = max(texture_color(FL_KG m.color_tex, uv, m.color), vec3(0.0f)) * weight;
-  mp.param = clamp(texture_scalar(FL_KG m.param_tex, uv, m.param), 0.0f, 1.0f);
+  mp.color = max(material_color_input(FL_KG m.color_tex, uv, m.color), vec3(0.0f)) * weight;
+  mp.param = clamp(material_scalar_input(FL_KG m.param_tex, uv, m.param), 0.0f, 1.0f);
   if (!(mp.param >= 0.0f)) mp.param = 0.0f; /* NaN texel */
   if (m.type == FL_MATERIAL_GGX || m.type == FL_MATERIAL_DIELECTRIC || m.type == FL_MATERIAL_METAL)
     mp.param = mp.param * mp.param;
@@ -253,6 +264,15 @@ FL_FN vec3 material_eval(FL_KG_DECL MaterialParams m, vec3 wo, vec3 wi, float ji
     default:
       return vec3(0.0f);
   }
+}
+
+/* The part of material_eval from diffuse lobes (DIFFUSE, a DIELECTRIC's base): the
+ * part Cycles' bump shadowing term weighs (shading.h, bump_shadowing). */
+FL_FN vec3 material_eval_diffuse(MaterialParams m, vec3 wo, vec3 wi) {
+  if (m.kind == FL_MATERIAL_DIFFUSE) return m.color * bsdf_cosine_pdf(wi);
+  if (m.kind != FL_MATERIAL_DIELECTRIC) return vec3(0.0f);
+  PrincipledLayer l = principled_layer(m.param, abs(wo.z), m.ior, m.tint, material_multiscatter(m));
+  return m.color * (l.base_weight * bsdf_cosine_pdf(wi));
 }
 
 /* Density per steradian of a specular lobe (GGX, or the Fast Lerp proxy density). */
