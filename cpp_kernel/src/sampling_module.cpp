@@ -117,19 +117,23 @@ nb::ndarray<nb::numpy, float> sampler_uniforms(uint32_t kind, uint32_t pixel, in
   return to_numpy(std::move(out), {size_t(count), size_t(4)});
 }
 
-// The unscrambled Sobol points 0 <= i < count, dimensions 0-3, as integers
-// (value * 2^32): the generator matrices' check against a reference.
+// The unscrambled Sobol points 0 <= i < count (below 2^FL_SOBOL_BITS), dimensions
+// 0 .. FL_SOBOL_DIMS - 1, as integers (value * 2^32): the generator matrices' check
+// against a reference.
 nb::ndarray<nb::numpy, uint32_t> sobol_points(int64_t count) {
   check_count(count);
-  std::vector<uint32_t> out(size_t(count) * 4);
+  if (count > (int64_t(1) << FL_SOBOL_BITS))
+    throw nb::value_error("count must lie in [1, 2^21] (the Sobol table's index bits)");
+  std::vector<uint32_t> out(size_t(count) * FL_SOBOL_DIMS);
   for (int64_t i = 0; i < count; ++i) {
-    uvec4 r = sobol_reversed4(uint32_t(i));
-    out[4 * i + 0] = fl_reverse_bits(r.x);
-    out[4 * i + 1] = fl_reverse_bits(r.y);
-    out[4 * i + 2] = fl_reverse_bits(r.z);
-    out[4 * i + 3] = fl_reverse_bits(r.w);
+    for (uint32_t d = 0; d < FL_SOBOL_DIMS; d += 4) {
+      uvec4 r = sobol_reversed4(uint32_t(i), uvec4(d, d + 1, d + 2, d + 3));
+      uint32_t *o = &out[size_t(i) * FL_SOBOL_DIMS + d];
+      o[0] = fl_reverse_bits(r.x), o[1] = fl_reverse_bits(r.y);
+      o[2] = fl_reverse_bits(r.z), o[3] = fl_reverse_bits(r.w);
+    }
   }
-  return to_numpy(std::move(out), {size_t(count), size_t(4)});
+  return to_numpy(std::move(out), {size_t(count), size_t(FL_SOBOL_DIMS)});
 }
 
 }  // namespace

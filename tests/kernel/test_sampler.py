@@ -2,7 +2,10 @@
 
 - the Sobol generator matrices are Joe and Kuo's (scipy's unscrambled Sobol as reference);
 - the scrambled points of one pixel and group keep the net structure: every power-of-two
-  prefix is stratified in each dimension, and dimensions 0-1 form a (0, m, 2)-net;
+  prefix is stratified in each dimension, and dimensions 0-1 of a 4D pattern (the pixel
+  position of the camera group) form a (0, m, 2)-net;
+- the primary groups (camera, first BSDF, first light) are one 12-dimensional pattern: the
+  pixel position and the first lobe's uniform are jointly a (1, m, 3)-net;
 - the index mask at the next power of two of the render's samples keeps the first samples a
   permutation of a full net;
 - 'random' is today's pcg4d stream (key (pixel, sample * 2048 + group, seed));
@@ -28,7 +31,7 @@ SEEDS = (0, 0x0123_4567_89AB_CDEF, (1 << 64) - 1)
 
 def test_sobol_matrices_are_joe_kuo():
     """Point i of the kernel is point gray(i) of scipy's (gray-code ordered) Sobol."""
-    ref = qmc.Sobol(4, scramble=False).random_base2(12)
+    ref = qmc.Sobol(12, scramble=False).random_base2(12)
     i = np.arange(len(ref))
     mine = _core.sobol_points(len(ref)).astype(np.float64) / 2.0**32
     np.testing.assert_array_equal(mine[i ^ (i >> 1)], ref)
@@ -45,6 +48,22 @@ def _is_net(x: np.ndarray, y: np.ndarray, m: int) -> bool:
     return True
 
 
+def _is_net3(x: np.ndarray, y: np.ndarray, z: np.ndarray, m: int, t: int) -> bool:
+    """Whether 2^m points form a (t, m, 3)-net in base 2: 2^t points in each elementary box
+    of volume 2^(t - m)."""
+    for kx in range(m - t + 1):
+        for ky in range(m - t - kx + 1):
+            kz = m - t - kx - ky
+            cells = (
+                (np.floor(x * (1 << kx)).astype(np.int64) << (ky + kz))
+                + (np.floor(y * (1 << ky)).astype(np.int64) << kz)
+                + np.floor(z * (1 << kz)).astype(np.int64)
+            )
+            if np.bincount(cells, minlength=1 << (m - t)).min() != 1 << t:
+                return False
+    return True
+
+
 @pytest.mark.parametrize("seed", SEEDS)
 @pytest.mark.parametrize(("pixel", "group"), [(0, 0), (7, 1), (123_456, 2), (2**32 - 1, 2001)])
 def test_scrambled_prefixes_are_stratified_nets(seed, pixel, group):
@@ -55,16 +74,31 @@ def test_scrambled_prefixes_are_stratified_nets(seed, pixel, group):
         for d in range(4):
             cells = np.floor(u[: 1 << k, d] * (1 << k)).astype(np.int64)
             assert np.array_equal(np.sort(cells), np.arange(1 << k)), (k, d)
-    assert _is_net(u[:, 0], u[:, 1], m), "dimensions 0-1 of Sobol are a (0, m, 2)-net"
+    if group in (0, 2001):  # Sobol dimensions 0-1: the pixel position, a later 4D pattern
+        assert _is_net(u[:, 0], u[:, 1], m), "dimensions 0-1 of Sobol are a (0, m, 2)-net"
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_pixel_position_and_first_lobe_are_stratified_jointly(seed):
+    """The camera group's pixel position and the first BSDF group's first uniform are Sobol
+    dimensions 0-2 of one pattern, a (1, m, 3)-net (Owen scrambling keeps t), so that a
+    highlight crossing a pixel is sampled by position and lobe together; a later vertex's
+    BSDF group is a pattern of its own, shuffled apart from the camera's, and is not."""
+    m, pixel = 8, 4321
+    cam = fk.sampler_uniforms("sobol", pixel, 1 << m, 0, seed, 1 << m).astype(np.float64)
+    first = fk.sampler_uniforms("sobol", pixel, 1 << m, 1, seed, 1 << m).astype(np.float64)
+    later = fk.sampler_uniforms("sobol", pixel, 1 << m, 3, seed, 1 << m).astype(np.float64)
+    assert _is_net3(cam[:, 0], cam[:, 1], first[:, 0], m, 1)
+    assert not _is_net3(cam[:, 0], cam[:, 1], later[:, 0], m, 1)
 
 
 def test_index_mask_keeps_a_non_power_of_two_render_a_permutation_of_one_net():
     """A render of 100 samples shuffles within [0, 128): its first 64 are a full net and
     none of its 100 points repeats."""
-    u = fk.sampler_uniforms("sobol", 5, 100, 1, 3, 100).astype(np.float64)
+    u = fk.sampler_uniforms("sobol", 5, 100, 0, 3, 100).astype(np.float64)
     assert len(np.unique(u[:, 0])) == 100
     assert _is_net(u[:64, 0], u[:64, 1], 6)
-    full = fk.sampler_uniforms("sobol", 5, 128, 1, 3, 128)
+    full = fk.sampler_uniforms("sobol", 5, 128, 0, 3, 128)
     assert np.array_equal(u, full[:100]), "the shuffle depends only on the power of two"
 
 

@@ -7,13 +7,18 @@
  * machine that draws it. Two samplers:
  *
  *   SOBOL   (default) Owen-scrambled Sobol after Burley, "Practical
- *           Hash-based Owen Scrambling", JCGT 9(4), 2020: the first four
- *           Sobol dimensions (Joe and Kuo's direction numbers), one 4D
- *           pattern per group; each group shuffles the sample index with its
- *           own nested uniform scramble (Burley section 4, padding by
- *           shuffling) and Owen-scrambles each of its dimensions, seeded by a
- *           hash of (pixel, group, seed). Samples of one pixel are therefore
- *           stratified and not independent; pixels and groups are.
+ *           Hash-based Owen Scrambling", JCGT 9(4), 2020, with Joe and Kuo's
+ *           direction numbers. The primary groups (the camera and the first
+ *           vertex's BSDF and light groups) are dimensions 0-11 of one
+ *           pattern (FL_SAMPLER_PRIMARY_DIMS), so that the pixel position,
+ *           the first bounce's lobe and its light sample are stratified
+ *           jointly; every later group is its own 4D pattern of dimensions
+ *           0-3. Each pattern shuffles the sample index with its own nested
+ *           uniform scramble (Burley section 4, padding by shuffling) and
+ *           Owen-scrambles each of its dimensions, seeded by a hash of
+ *           (pixel, pattern, dimension, seed). Samples of one pixel are
+ *           therefore stratified and not independent; pixels and patterns
+ *           are.
  *   RANDOM  independent uniforms: rng.h's pcg4d of (pixel, sample index *
  *           FL_SAMPLER_GROUPS_PER_SAMPLE + group, seed).
  *
@@ -47,33 +52,62 @@
 #define FL_SAMPLER_MAX_BOUNCES 1000u /* 1 + 2 (1000 + 1) <= 2048 groups */
 #define FL_SAMPLER_MAX_SAMPLES (0xffffffffu / FL_SAMPLER_GROUPS_PER_SAMPLE + 1u) /* 2^21 */
 
+/* The Sobol table: dimensions 0 .. FL_SOBOL_DIMS - 1, index bits 0 .. FL_SOBOL_BITS - 1
+ * (the shuffled index stays below FL_SAMPLER_MAX_SAMPLES = 2^21). */
+#define FL_SOBOL_DIMS 12u
+#define FL_SOBOL_BITS 21u
+#define FL_SOBOL_COLUMNS 231 /* (FL_SOBOL_DIMS - 1) * FL_SOBOL_BITS */
+/* The primary groups are groups 0 .. FL_SAMPLER_PRIMARY_GROUPS - 1: camera, BSDF and light of
+ * bounce 0. */
+#define FL_SAMPLER_PRIMARY_GROUPS 3u
+
 FL_NAMESPACE_BEGIN
 
-/* Sobol generator matrices of dimensions 1-3 (dimension 0 is the identity),
- * Joe and Kuo's new-joe-kuo-6.21201: column k (the image of index bit k),
+/* Sobol generator matrices of dimensions 1-11 (dimension 0 is the identity),
+ * Joe and Kuo's new-joe-kuo-6.21201 (scipy.stats.qmc.Sobol's): column k of
+ * dimension d (the image of index bit k) at (d - 1) * FL_SOBOL_BITS + k,
  * bit-reversed so that bit 0 is the value's most significant. A constant
- * array rather than a storage buffer: 384 bytes that the shader compiler
- * keeps in constant memory, no binding, and one source for both languages. */
+ * array rather than a storage buffer: 924 bytes, no binding, and one source
+ * for both languages. */
 #ifdef __cplusplus
 #define FL_TABLE const
 #else
 #define FL_TABLE /* a private global: a const array indexed at run time is copied per call */
 #endif
-FL_TABLE uint fl_sobol_columns[96] = {
+FL_TABLE uint fl_sobol_columns[FL_SOBOL_COLUMNS] = {
     0x00000001u, 0x00000003u, 0x00000005u, 0x0000000fu, 0x00000011u, 0x00000033u, 0x00000055u,
     0x000000ffu, 0x00000101u, 0x00000303u, 0x00000505u, 0x00000f0fu, 0x00001111u, 0x00003333u,
     0x00005555u, 0x0000ffffu, 0x00010001u, 0x00030003u, 0x00050005u, 0x000f000fu, 0x00110011u,
-    0x00330033u, 0x00550055u, 0x00ff00ffu, 0x01010101u, 0x03030303u, 0x05050505u, 0x0f0f0f0fu,
-    0x11111111u, 0x33333333u, 0x55555555u, 0xffffffffu, 0x00000001u, 0x00000003u, 0x00000006u,
-    0x00000009u, 0x00000017u, 0x0000003au, 0x00000071u, 0x000000a3u, 0x00000116u, 0x00000339u,
-    0x00000677u, 0x000009aau, 0x00001601u, 0x00003903u, 0x00007706u, 0x0000aa09u, 0x00010117u,
-    0x0003033au, 0x00060671u, 0x000909a3u, 0x00171616u, 0x003a3939u, 0x00717777u, 0x00a3aaaau,
-    0x01170001u, 0x033a0003u, 0x06710006u, 0x09a30009u, 0x16160017u, 0x3939003au, 0x77770071u,
-    0xaaaa00a3u, 0x00000001u, 0x00000003u, 0x00000004u, 0x0000000au, 0x0000001fu, 0x0000002eu,
-    0x00000045u, 0x000000c9u, 0x0000011bu, 0x000002a4u, 0x0000079au, 0x00000b67u, 0x0000101eu,
-    0x0000302du, 0x00004041u, 0x0000a0c3u, 0x0001f104u, 0x0002e28au, 0x000457dfu, 0x000c9baeu,
-    0x0011a105u, 0x002a7289u, 0x0079e7dbu, 0x00b6dba4u, 0x0100011au, 0x030002a7u, 0x0400079eu,
-    0x0a000b6du, 0x1f001001u, 0x2e003003u, 0x45004004u, 0xc900a00au};
+    0x00000001u, 0x00000003u, 0x00000006u, 0x00000009u, 0x00000017u, 0x0000003au, 0x00000071u,
+    0x000000a3u, 0x00000116u, 0x00000339u, 0x00000677u, 0x000009aau, 0x00001601u, 0x00003903u,
+    0x00007706u, 0x0000aa09u, 0x00010117u, 0x0003033au, 0x00060671u, 0x000909a3u, 0x00171616u,
+    0x00000001u, 0x00000003u, 0x00000004u, 0x0000000au, 0x0000001fu, 0x0000002eu, 0x00000045u,
+    0x000000c9u, 0x0000011bu, 0x000002a4u, 0x0000079au, 0x00000b67u, 0x0000101eu, 0x0000302du,
+    0x00004041u, 0x0000a0c3u, 0x0001f104u, 0x0002e28au, 0x000457dfu, 0x000c9baeu, 0x0011a105u,
+    0x00000001u, 0x00000002u, 0x00000004u, 0x0000000du, 0x0000001fu, 0x0000003bu, 0x0000005eu,
+    0x000000b9u, 0x0000015au, 0x000003f4u, 0x00000685u, 0x00000d0fu, 0x0000115bu, 0x000023f6u,
+    0x00004681u, 0x0000dd02u, 0x0001e144u, 0x000393cdu, 0x0005a6dfu, 0x000b4dbbu, 0x0014401eu,
+    0x00000001u, 0x00000002u, 0x00000006u, 0x0000000cu, 0x00000013u, 0x00000024u, 0x0000006au,
+    0x000000dfu, 0x00000107u, 0x0000020eu, 0x00000615u, 0x00000c28u, 0x00001379u, 0x000024fbu,
+    0x00006b6du, 0x0000ddd1u, 0x00010012u, 0x00020026u, 0x0006006cu, 0x000c00d3u, 0x00130114u,
+    0x00000001u, 0x00000003u, 0x00000005u, 0x0000000bu, 0x0000001au, 0x00000029u, 0x0000007cu,
+    0x000000c7u, 0x0000017du, 0x000003c4u, 0x00000478u, 0x000008cfu, 0x00001e62u, 0x000021e6u,
+    0x0000621eu, 0x0000e621u, 0x00011e63u, 0x000321e5u, 0x0005621bu, 0x000be62au, 0x001b1e79u,
+    0x00000001u, 0x00000002u, 0x00000005u, 0x0000000au, 0x00000011u, 0x00000024u, 0x00000048u,
+    0x000000b4u, 0x0000016eu, 0x00000279u, 0x00000410u, 0x00000826u, 0x0000144du, 0x000028beu,
+    0x0000457fu, 0x0000925du, 0x00012458u, 0x0002d892u, 0x0005ad23u, 0x0009cec7u, 0x0010016fu,
+    0x00000001u, 0x00000002u, 0x00000005u, 0x0000000au, 0x00000014u, 0x0000002bu, 0x00000056u,
+    0x0000008eu, 0x0000011cu, 0x0000021au, 0x00000457u, 0x0000088cu, 0x00001519u, 0x00002a10u,
+    0x00005443u, 0x0000a4a7u, 0x00014d4fu, 0x0002129eu, 0x0004255fu, 0x0008cebdu, 0x00101518u,
+    0x00000001u, 0x00000002u, 0x00000007u, 0x0000000du, 0x00000019u, 0x00000029u, 0x00000051u,
+    0x000000dau, 0x000001ccu, 0x0000039bu, 0x0000044eu, 0x000008fcu, 0x00001d83u, 0x00003765u,
+    0x000061cau, 0x0000af94u, 0x00015c50u, 0x000354d8u, 0x000749cbu, 0x000eff96u, 0x00101c57u,
+    0x00000001u, 0x00000002u, 0x00000005u, 0x00000008u, 0x00000010u, 0x00000036u, 0x00000079u,
+    0x000000c4u, 0x000001eau, 0x000003b5u, 0x000005feu, 0x00000b89u, 0x00001192u, 0x00002b73u,
+    0x00005011u, 0x0000f034u, 0x0001b07cu, 0x0003e8ccu, 0x00060dfau, 0x000d1f83u, 0x0011b187u,
+    0x00000001u, 0x00000002u, 0x00000004u, 0x0000000cu, 0x0000001au, 0x00000035u, 0x00000069u,
+    0x000000d4u, 0x0000012bu, 0x00000290u, 0x00000547u, 0x00000a4au, 0x00001472u, 0x000038e3u,
+    0x00007946u, 0x0000e648u, 0x0001c876u, 0x00038cefu, 0x0005195cu, 0x0009227du, 0x0011dc1fu};
 
 /* The 32 bits of x in reverse order. */
 FL_FN uint fl_reverse_bits(uint x) {
@@ -129,40 +163,67 @@ FL_FN uint fl_lowest_bit(uint x) {
 #endif
 }
 
-/* The first four Sobol dimensions of point `index`, bit-reversed (bit 0 the
- * most significant bit of the value): one step per set bit of the index. */
-FL_FN uvec4 sobol_reversed4(uint index) {
-  uvec4 r = uvec4(index, 0u, 0u, 0u);
+/* Column k of Sobol dimension d, bit-reversed. */
+FL_FN uint sobol_column(uint d, uint k) {
+  return d == 0u ? (1u << k) : fl_sobol_columns[(d - 1u) * FL_SOBOL_BITS + k];
+}
+
+/* Sobol dimensions `dims` of point `index` < 2^FL_SOBOL_BITS, bit-reversed
+ * (bit 0 the most significant bit of the value): one step per set bit. */
+FL_FN uvec4 sobol_reversed4(uint index, uvec4 dims) {
+  uvec4 r = uvec4(0u);
   for (uint i = index; i != 0u; i &= i - 1u) {
     uint k = fl_lowest_bit(i);
-    r.y ^= fl_sobol_columns[k];
-    r.z ^= fl_sobol_columns[32u + k];
-    r.w ^= fl_sobol_columns[64u + k];
+    r.x ^= sobol_column(dims.x, k);
+    r.y ^= sobol_column(dims.y, k);
+    r.z ^= sobol_column(dims.z, k);
+    r.w ^= sobol_column(dims.w, k);
   }
   return r;
 }
 
+/* The Sobol dimensions of each group of a pattern: the primary pattern's
+ * (see the file comment), in the order of what matters most to a pixel's
+ * noise where a glossy highlight or a shadow edge crosses it: the pixel
+ * position (0, 1), the first lobe (2-4: GGX and the cosine take 2-3, Fast
+ * Lerp's lobe weight 2 and its cosine 3-4), the point on the light (5, 6),
+ * the light pick (7), the lerp jitter (8), the lens (9, 10), the first
+ * roulette (11); dimensions 0-3 for every other group. On the standard scene
+ * at 48 x 48 pixels, 64 spp, this joint pattern has 0.61-0.97x the sphere's
+ * variance of one 4D pattern per group over the nine materials (README, the
+ * standard benchmark). */
+FL_FN uvec4 sampler_group_dims(uint group) {
+  if (group == 0u) return uvec4(0u, 1u, 9u, 10u);
+  if (group == 1u) return uvec4(2u, 3u, 4u, 11u);
+  if (group == 2u) return uvec4(5u, 6u, 7u, 8u);
+  return uvec4(0u, 1u, 2u, 3u);
+}
+
 /* Four uniforms of one group: Owen-scrambled Sobol point `index` (global
- * sample index) of the pattern of (pixel, group, seed), index masked to
- * [0, mask]. */
+ * sample index, masked to [0, mask]) of the pattern of (pixel, seed) for
+ * the primary groups, of (pixel, group, seed) for the others; each
+ * dimension scrambled by its own seed. */
 FL_FN vec4 sobol_uniform4(uint pixel, uint index, uint group, uint seed_lo, uint seed_hi,
                           uint mask) {
-  uvec4 seeds = rng_pcg4d(uvec4(pixel, group, seed_lo, seed_hi ^ 0x5ab1e5u));
-  uvec4 r = sobol_reversed4(sobol_shuffled_index(index, seeds.x, mask));
-  uint x = fl_reverse_bits(fl_owen_reversed(r.x, seeds.y));
-  uint y = fl_reverse_bits(fl_owen_reversed(r.y, seeds.z));
-  uint z = fl_reverse_bits(fl_owen_reversed(r.z, seeds.w));
-  uint w = fl_reverse_bits(fl_owen_reversed(r.w, fl_hash_uint(seeds.w ^ seeds.y)));
-  return vec4(rng_to_unit_float(x), rng_to_unit_float(y), rng_to_unit_float(z),
-              rng_to_unit_float(w));
+  uint pattern = group < FL_SAMPLER_PRIMARY_GROUPS ? 0u : group;
+  uvec4 seeds = rng_pcg4d(uvec4(pixel, pattern, seed_lo, seed_hi ^ 0x5ab1e5u));
+  uvec4 dims = sampler_group_dims(group);
+  uvec4 r = sobol_reversed4(sobol_shuffled_index(index, seeds.x, mask), dims);
+  uvec4 h = uvec4(fl_hash_uint(seeds.y ^ dims.x), fl_hash_uint(seeds.z ^ dims.y),
+                  fl_hash_uint(seeds.w ^ dims.z), fl_hash_uint(seeds.y ^ seeds.w ^ dims.w));
+  return vec4(rng_to_unit_float(fl_reverse_bits(fl_owen_reversed(r.x, h.x))),
+              rng_to_unit_float(fl_reverse_bits(fl_owen_reversed(r.y, h.y))),
+              rng_to_unit_float(fl_reverse_bits(fl_owen_reversed(r.z, h.z))),
+              rng_to_unit_float(fl_reverse_bits(fl_owen_reversed(r.w, h.w))));
 }
 
 /* Mask of the shuffled Sobol index for a render of `total` samples:
- * next power of two at or above it, minus one. */
+ * next power of two at or above it, minus one, at most 2^FL_SOBOL_BITS - 1
+ * (the table's index bits). */
 FL_FN uint sobol_index_mask(uint total) {
   uint n = 1u;
-  while (n < total && n < 0x80000000u) n <<= 1u;
-  return n < total ? 0xffffffffu : n - 1u;
+  while (n < total && n < (1u << FL_SOBOL_BITS)) n <<= 1u;
+  return n - 1u;
 }
 
 /* What a path needs to draw its uniforms. */
@@ -247,6 +308,13 @@ static_assert(FL_SAMPLER_GROUP_LIGHT + FL_SAMPLER_GROUPS_PER_BOUNCE * FL_SAMPLER
               "the last vertex's groups must fit in a sample's");
 static_assert(uint64_t(FL_SAMPLER_MAX_SAMPLES) * FL_SAMPLER_GROUPS_PER_SAMPLE == (1ull << 32),
               "the random sampler's key word holds every (sample, group)");
+static_assert(FL_SAMPLER_MAX_SAMPLES <= (1u << FL_SOBOL_BITS),
+              "every shuffled Sobol index of a render has its columns in the table");
+static_assert(FL_SOBOL_COLUMNS == (FL_SOBOL_DIMS - 1u) * FL_SOBOL_BITS,
+              "the table holds every column of dimensions 1 .. FL_SOBOL_DIMS - 1");
+static_assert(FL_SOBOL_DIMS % 4u == 0u, "sobol_points reads the table four dimensions at a time");
+static_assert(FL_SAMPLER_GROUP_LIGHT + 1u == FL_SAMPLER_PRIMARY_GROUPS,
+              "the primary groups are the camera and the first vertex's two groups");
 #endif
 
 #endif /* FASTLERP_SAMPLER_H */
