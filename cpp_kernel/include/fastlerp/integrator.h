@@ -4,7 +4,11 @@
  *   PAPER  BSDF sampling only; light counts where a path hits an emitter (the
  *          paper's path tracer). Delta lights are invisible to it.
  *   NEE    next-event estimation of one light per vertex, combined with the
- *          BSDF-sampled hits by the power heuristic.
+ *          BSDF-sampled hits by the power heuristic. At the first vertex a
+ *          lobe may draw extra BSDF samples of direct light
+ *          (material_direct_probes): its n_b BSDF samples then each count
+ *          1 / n_b of the light they find and weigh n_b p against the light
+ *          sample's density (Veach 1997, section 9.2.2, with sample counts).
  * On a Fast Lerp surface NEE needs f cos = colour * p(wi), which has no closed
  * form. It uses an unbiased stratified estimate of p (bsdf_lerp_pdf_n with a
  * random jitter), and both MIS weights use one deterministic proxy density
@@ -155,6 +159,42 @@ FL_FN vec3 fl_clamp_light(FL_KG_DECL vec3 c, bool direct) {
   return (clamp > 0.0f && sum > 3.0f * clamp) ? c * (3.0f * clamp / sum) : c;
 }
 
+/* Light that the extra BSDF sample k (uniforms u) of the first vertex finds
+ * (integrator.h's file comment): the bounded lights along its ray, the
+ * background if it escapes, else the emission of the surface it meets, each
+ * weighted by the power heuristic at density n_b p against light sampling
+ * from xo (shading normal n, local frame t, bt, n). Achromatic weight
+ * included, colour and throughput not; `rays` says whether it traced one. */
+struct ProbeLight {
+  vec3 light;
+  uint rays;
+};
+
+FL_FN ProbeLight direct_probe(FL_KG_DECL MaterialParams m, vec3 wo_l, vec3 u, vec3 xo, vec3 ng,
+                              vec3 n, vec3 t, vec3 bt, float n_b) {
+  ProbeLight pl;
+  pl.light = vec3(0.0f);
+  pl.rays = 0u;
+  BsdfSample bs = material_sample(m, wo_l, u);
+  if (bs.flags == FL_SAMPLE_ABSORBED || !(bs.weight > 0.0f)) return pl;
+  vec3 wi = normalize(t * bs.wi.x + bt * bs.wi.y + n * bs.wi.z);
+  if (dot(wi, ng) <= 0.0f) return pl;
+  Hit hit = scene_intersect(FL_KG xo, wi, 0.0f, FL_FLT_MAX, false);
+  pl.rays = 1u;
+  float pdf = n_b * material_mis_pdf(m, wo_l, bs.wi);
+  vec3 found = light_intersect(FL_KG xo, wi, n, hit.t, pdf, true, false);
+  if (hit.prim == FL_NO_HIT) {
+    found = found + light_background(FL_KG xo, wi, n, pdf, true, false);
+  } else {
+    MaterialParams mh = shading_point(FL_KG hit, wi, 0.5f).mat;
+    if (fl_luminance(mh.emission) > 0.0f)
+      found = found +
+              mh.emission * fl_mis_power(pdf, light_emitter_pdf(FL_KG hit.prim, xo, n, wi, hit.t));
+  }
+  pl.light = found * bs.weight;
+  return pl;
+}
+
 /* Cycles' sample_is_class_A: the half of a pixel's samples that adaptive
  * sampling compares with all of them, by the parity of the sample index's odd
  * bits (Christensen et al. 2018, "Progressive multi-jittered sample
@@ -193,6 +233,7 @@ FL_FN PathSample path_trace(FL_KG_DECL uint px, uint py, uint sample_index) {
   float bsdf_pdf = 0.0f;
   vec3 prev_n = vec3(0.0f, 0.0f, 1.0f);
   bool nee = FL_FRAME.mode == FL_MODE_NEE;
+  float direct_share = 1.0f; /* of the light this ray finds: 1 / n_b of the vertex it left */
   uint diffuse_bounces = 0u; /* scatters of each kind so far */
   uint glossy_bounces = 0u;
 
@@ -201,16 +242,17 @@ FL_FN PathSample path_trace(FL_KG_DECL uint px, uint py, uint sample_index) {
     ps.rays++;
     /* What this ray finds was scattered at vertex bounce - 1 (Cycles' clamp bounce). */
     bool direct = bounce <= 1u;
+    vec3 found_throughput = throughput * direct_share;
     ps.radiance =
-        ps.radiance +
-        fl_clamp_light(FL_KG throughput * light_intersect(FL_KG org, dir, prev_n, hit.t, bsdf_pdf,
-                                                          use_mis && nee, bounce == 0u),
-                       direct);
+        ps.radiance + fl_clamp_light(FL_KG found_throughput *
+                                         light_intersect(FL_KG org, dir, prev_n, hit.t, bsdf_pdf,
+                                                         use_mis && nee, bounce == 0u),
+                                     direct);
     if (hit.prim == FL_NO_HIT) {
       ps.radiance =
           ps.radiance +
-          fl_clamp_light(FL_KG throughput * light_background(FL_KG org, dir, prev_n, bsdf_pdf,
-                                                             use_mis && nee, bounce == 0u),
+          fl_clamp_light(FL_KG found_throughput * light_background(FL_KG org, dir, prev_n, bsdf_pdf,
+                                                                   use_mis && nee, bounce == 0u),
                          direct);
       break;
     }
@@ -235,7 +277,7 @@ FL_FN PathSample path_trace(FL_KG_DECL uint px, uint py, uint sample_index) {
       float w = 1.0f;
       if (use_mis && nee)
         w = fl_mis_power(bsdf_pdf, light_emitter_pdf(FL_KG hit.prim, org, prev_n, dir, hit.t));
-      ps.radiance = ps.radiance + fl_clamp_light(FL_KG throughput * m.emission * w, direct);
+      ps.radiance = ps.radiance + fl_clamp_light(FL_KG found_throughput * m.emission * w, direct);
     }
     /* A vertex within every limit still gathers direct light (NEE and the
      * emission its BSDF ray finds), as Cycles: max_bounces = 0 is direct
@@ -257,6 +299,9 @@ FL_FN PathSample path_trace(FL_KG_DECL uint px, uint py, uint sample_index) {
     vec3 bt = fl_bitangent(n);
     vec3 wo_l = vec3(dot(wo, t), dot(wo, bt), dot(wo, n));
     vec3 xo = fl_offset_origin(sp.p, ng);
+    /* BSDF samples of this vertex's direct light: the path's own and the probes. */
+    uint probes = (nee && bounce == 0u) ? material_direct_probes(m) : 0u;
+    float n_b = float(probes + 1u);
 
     if (nee && FL_FRAME.light_count > 0u && !material_is_delta(m)) {
       LightDims ul = sampler_light(smp, bounce);
@@ -270,13 +315,21 @@ FL_FN PathSample path_trace(FL_KG_DECL uint px, uint py, uint sample_index) {
           Hit shadow = scene_intersect(FL_KG xo, ls.wi, 0.0f, dist, true);
           ps.rays++;
           if (shadow.prim == FL_NO_HIT) {
-            float w = ls.delta ? 1.0f : fl_mis_power(ls.pdf, material_mis_pdf(m, wo_l, wi_l));
+            float w = ls.delta ? 1.0f : fl_mis_power(ls.pdf, n_b * material_mis_pdf(m, wo_l, wi_l));
             ps.radiance = ps.radiance + fl_clamp_light(FL_KG throughput * m.color * ls.radiance *
                                                            (f * w / ls.pdf),
                                                        bounce == 0u);
           }
         }
       }
+    }
+
+    for (uint k = 0u; k < probes; k++) {
+      ProbeLight pl =
+          direct_probe(FL_KG m, wo_l, sampler_probe(smp, k).bsdf, xo, ng, n, t, bt, n_b);
+      ps.rays += pl.rays;
+      ps.radiance =
+          ps.radiance + fl_clamp_light(FL_KG throughput * m.color * (pl.light / n_b), true);
     }
 
     BsdfSample bs = material_sample(m, wo_l, ub.bsdf);
@@ -291,7 +344,8 @@ FL_FN PathSample path_trace(FL_KG_DECL uint px, uint py, uint sample_index) {
       diffuse_bounces++;
     use_mis = (bs.flags & FL_SAMPLE_DELTA) == 0u;
     /* Only MIS reads it: the paper's mode never pays for the lerp density. */
-    bsdf_pdf = (use_mis && nee) ? material_mis_pdf(m, wo_l, bs.wi) : 0.0f;
+    bsdf_pdf = (use_mis && nee) ? n_b * material_mis_pdf(m, wo_l, bs.wi) : 0.0f;
+    direct_share = 1.0f / n_b;
     prev_n = n;
 
     if (bounce >= FL_RR_START_BOUNCE) {

@@ -46,6 +46,10 @@
   2u /* + 2 b. x, y: point on the light; z: light pick; \
         w: jitter of the lerp density estimate */
 #define FL_SAMPLER_GROUPS_PER_BOUNCE 2u
+/* + k: the first vertex's extra BSDF sample k < FL_SAMPLER_MAX_PROBES of direct
+ * light (integrator.h). x, y, z: BSDF sample. */
+#define FL_SAMPLER_GROUP_PROBE 2044u
+#define FL_SAMPLER_MAX_PROBES 4u
 /* Groups a sample may use: the random sampler's key packs (sample index,
  * group) into one 32-bit word, which bounds the bounces and the samples. */
 #define FL_SAMPLER_GROUPS_PER_SAMPLE 2048u
@@ -290,6 +294,15 @@ FL_FN BsdfDims sampler_bsdf(Sampler s, uint bounce) {
   return d;
 }
 
+/* The uniforms of the first vertex's extra BSDF sample k of direct light. */
+FL_FN BsdfDims sampler_probe(Sampler s, uint k) {
+  vec4 u = sampler_group(s, FL_SAMPLER_GROUP_PROBE + k);
+  BsdfDims d;
+  d.bsdf = vec3(u.x, u.y, u.z);
+  d.roulette = u.w;
+  return d;
+}
+
 /* The light-sampling dimensions of path vertex `bounce`. */
 FL_FN LightDims sampler_light(Sampler s, uint bounce) {
   vec4 u = sampler_group(s, FL_SAMPLER_GROUP_LIGHT + FL_SAMPLER_GROUPS_PER_BOUNCE * bounce);
@@ -306,6 +319,10 @@ FL_NAMESPACE_END
 static_assert(FL_SAMPLER_GROUP_LIGHT + FL_SAMPLER_GROUPS_PER_BOUNCE * FL_SAMPLER_MAX_BOUNCES <
                   FL_SAMPLER_GROUPS_PER_SAMPLE,
               "the last vertex's groups must fit in a sample's");
+static_assert(FL_SAMPLER_GROUP_LIGHT + FL_SAMPLER_GROUPS_PER_BOUNCE * FL_SAMPLER_MAX_BOUNCES <
+                      FL_SAMPLER_GROUP_PROBE &&
+                  FL_SAMPLER_GROUP_PROBE + FL_SAMPLER_MAX_PROBES <= FL_SAMPLER_GROUPS_PER_SAMPLE,
+              "the probe groups lie after every vertex's groups, within a sample's");
 static_assert(uint64_t(FL_SAMPLER_MAX_SAMPLES) * FL_SAMPLER_GROUPS_PER_SAMPLE == (1ull << 32),
               "the random sampler's key word holds every (sample, group)");
 static_assert(FL_SAMPLER_MAX_SAMPLES <= (1u << FL_SOBOL_BITS),
