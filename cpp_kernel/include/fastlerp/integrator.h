@@ -163,25 +163,27 @@ FL_FN vec3 fl_clamp_light(FL_KG_DECL vec3 c, bool direct) {
  * (integrator.h's file comment): the bounded lights along its ray, the
  * background if it escapes, else the emission of the surface it meets, each
  * weighted by the power heuristic at density n_b p against light sampling
- * from xo (shading normal n, local frame t, bt, n). Achromatic weight
- * included, colour and throughput not; `rays` says whether it traced one. */
+ * from xo (shading normal n, local frame t, bt, n). The sample's weight and
+ * colour included, the throughput not; `rays` says whether it traced one. */
 struct ProbeLight {
   vec3 light;
   uint rays;
 };
 
-FL_FN ProbeLight direct_probe(FL_KG_DECL MaterialParams m, vec3 wo_l, vec3 u, vec3 xo, vec3 ng,
-                              vec3 n, vec3 t, vec3 bt, float n_b) {
+FL_FN ProbeLight direct_probe(FL_KG_DECL ShadingPoint sp, vec3 wo_l, vec3 u, vec3 xo, vec3 n,
+                              vec3 t, vec3 bt, float n_b) {
+  MaterialParams m = sp.mat;
+  vec3 ng = sp.ng;
   ProbeLight pl;
   pl.light = vec3(0.0f);
   pl.rays = 0u;
-  BsdfSample bs = material_sample(m, wo_l, u);
+  BsdfSample bs = material_sample(FL_KG m, wo_l, u);
   if (bs.flags == FL_SAMPLE_ABSORBED || !(bs.weight > 0.0f)) return pl;
   vec3 wi = normalize(t * bs.wi.x + bt * bs.wi.y + n * bs.wi.z);
   if (dot(wi, ng) <= 0.0f) return pl;
   Hit hit = scene_intersect(FL_KG xo, wi, 0.0f, FL_FLT_MAX, false);
   pl.rays = 1u;
-  float pdf = n_b * material_mis_pdf(m, wo_l, bs.wi);
+  float pdf = n_b * material_mis_pdf(FL_KG m, wo_l, bs.wi);
   vec3 found = light_intersect(FL_KG xo, wi, n, hit.t, pdf, true, false);
   if (hit.prim == FL_NO_HIT) {
     found = found + light_background(FL_KG xo, wi, n, pdf, true, false);
@@ -191,7 +193,8 @@ FL_FN ProbeLight direct_probe(FL_KG_DECL MaterialParams m, vec3 wo_l, vec3 u, ve
       found = found +
               mh.emission * fl_mis_power(pdf, light_emitter_pdf(FL_KG hit.prim, xo, n, wi, hit.t));
   }
-  pl.light = found * bs.weight;
+  pl.light = found * material_color(FL_KG m, wo_l, bs.wi) *
+             (bs.weight * bump_shadowing(sp, n, wi, m.kind == FL_MATERIAL_DIFFUSE, false));
   return pl;
 }
 
@@ -308,35 +311,36 @@ FL_FN PathSample path_trace(FL_KG_DECL uint px, uint py, uint sample_index) {
       LightSample ls = light_sample(FL_KG xo, n, vec3(ul.pick, ul.position.x, ul.position.y));
       if (ls.valid && dot(ls.wi, ng) > 0.0f) {
         vec3 wi_l = vec3(dot(ls.wi, t), dot(ls.wi, bt), dot(ls.wi, n));
-        float f = material_eval(m, wo_l, wi_l, ul.lerp_jitter) *
+        float f = material_eval(FL_KG m, wo_l, wi_l, ul.lerp_jitter) *
                   bump_shadowing(sp, n, ls.wi, diffuse, true);
         if (f > 0.0f) {
           float dist = ls.dist < FL_FLT_MAX ? ls.dist * 0.9999f : FL_FLT_MAX;
           Hit shadow = scene_intersect(FL_KG xo, ls.wi, 0.0f, dist, true);
           ps.rays++;
           if (shadow.prim == FL_NO_HIT) {
-            float w = ls.delta ? 1.0f : fl_mis_power(ls.pdf, n_b * material_mis_pdf(m, wo_l, wi_l));
-            ps.radiance = ps.radiance + fl_clamp_light(FL_KG throughput * m.color * ls.radiance *
-                                                           (f * w / ls.pdf),
-                                                       bounce == 0u);
+            float w =
+                ls.delta ? 1.0f : fl_mis_power(ls.pdf, n_b * material_mis_pdf(FL_KG m, wo_l, wi_l));
+            ps.radiance = ps.radiance +
+                          fl_clamp_light(FL_KG throughput * material_color(FL_KG m, wo_l, wi_l) *
+                                             ls.radiance * (f * w / ls.pdf),
+                                         bounce == 0u);
           }
         }
       }
     }
 
     for (uint k = 0u; k < probes; k++) {
-      ProbeLight pl =
-          direct_probe(FL_KG m, wo_l, sampler_probe(smp, k).bsdf, xo, ng, n, t, bt, n_b);
+      ProbeLight pl = direct_probe(FL_KG sp, wo_l, sampler_probe(smp, k).bsdf, xo, n, t, bt, n_b);
       ps.rays += pl.rays;
-      ps.radiance =
-          ps.radiance + fl_clamp_light(FL_KG throughput * m.color * (pl.light / n_b), true);
+      ps.radiance = ps.radiance + fl_clamp_light(FL_KG throughput * (pl.light / n_b), true);
     }
 
-    BsdfSample bs = material_sample(m, wo_l, ub.bsdf);
+    BsdfSample bs = material_sample(FL_KG m, wo_l, ub.bsdf);
     if (bs.flags == FL_SAMPLE_ABSORBED || !(bs.weight > 0.0f)) break;
     vec3 wi = normalize(t * bs.wi.x + bt * bs.wi.y + n * bs.wi.z);
     if (dot(wi, ng) <= 0.0f) break; /* below the true surface: absorbed */
-    throughput = throughput * m.color * (bs.weight * bump_shadowing(sp, n, wi, diffuse, false));
+    throughput = throughput * material_color(FL_KG m, wo_l, bs.wi) *
+                 (bs.weight * bump_shadowing(sp, n, wi, diffuse, false));
     /* Cycles' glossy label is our specular lobes; Fast Lerp at s = 0 is diffuse. */
     if (material_is_specular(m))
       glossy_bounces++;
@@ -344,7 +348,7 @@ FL_FN PathSample path_trace(FL_KG_DECL uint px, uint py, uint sample_index) {
       diffuse_bounces++;
     use_mis = (bs.flags & FL_SAMPLE_DELTA) == 0u;
     /* Only MIS reads it: the paper's mode never pays for the lerp density. */
-    bsdf_pdf = (use_mis && nee) ? n_b * material_mis_pdf(m, wo_l, bs.wi) : 0.0f;
+    bsdf_pdf = (use_mis && nee) ? n_b * material_mis_pdf(FL_KG m, wo_l, bs.wi) : 0.0f;
     direct_share = 1.0f / n_b;
     prev_n = n;
 
