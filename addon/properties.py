@@ -23,6 +23,14 @@ SAMPLER_ITEMS = (
     ("SOBOL", "Sobol", "Owen-scrambled Sobol (Burley 2020): less noise at equal samples"),
     ("RANDOM", "Random", "Independent random numbers per sample"),
 )
+LIGHT_SAMPLER_ITEMS = (
+    (
+        "TREE",
+        "Light Tree",
+        "Pick lights by their importance at the shaded point (Cycles' light tree)",
+    ),
+    ("POWER", "Power", "Pick lights in proportion to their power"),
+)
 DENOISING_PASS_ITEMS = (
     ("RGB", "None", "Denoise the image alone"),
     ("RGB_ALBEDO", "Albedo", "Denoise with the albedo of the first surface"),
@@ -222,6 +230,12 @@ class FastLerpRenderSettings(bpy.types.PropertyGroup):
         description="The random numbers of the samples",
         items=SAMPLER_ITEMS,
         default="SOBOL",
+    )
+    light_sampler: EnumProperty(
+        name="Light Sampling",
+        description="How next-event estimation picks the light it samples",
+        items=LIGHT_SAMPLER_ITEMS,
+        default="TREE",
     )
     # Light paths
     mode: EnumProperty(

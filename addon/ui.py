@@ -93,7 +93,7 @@ PANELS = (
     PanelSpec(
         "sampling_advanced",
         "Advanced",
-        (Prop("sampler"), Prop("seed")),
+        (Prop("sampler"), Prop("seed"), Prop("light_sampler")),
         parent="sampling",
         closed=True,
     ),  # fmt: skip

@@ -41,6 +41,7 @@ class RenderSettings:
     mode: str
     seed: int
     sampler: str
+    light_sampler: str
     backend: str
     threads: int
     transparent: bool
@@ -66,6 +67,7 @@ class RenderSettings:
             "mode": self.mode,
             "seed": self.seed,
             "sampler": self.sampler,
+            "light_sampler": self.light_sampler,
             "threads": self.threads,
             "backend": self.backend,
         }
@@ -121,6 +123,7 @@ def render_settings(scene) -> RenderSettings:
         mode=props.mode.lower(),
         seed=int(props.seed),
         sampler=props.sampler.lower(),
+        light_sampler=props.light_sampler.lower(),
         backend=device.lower() if device.startswith("VULKAN:") else "cpu",  # "vulkan:N"
         threads=int(props.threads),
         transparent=bool(scene.render.film_transparent),

@@ -33,9 +33,12 @@ def test_settings_reach_the_kernel(fresh, extension):
     props = scene.fast_lerp
     props.use_adaptive_sampling, props.adaptive_threshold, props.samples = True, 0.0, 200
     props.diffuse_bounces, props.sample_clamp_direct, props.time_limit = 2, 1.5, 3.0
+    assert props.light_sampler == "TREE"
+    props.light_sampler = "POWER"
     settings = export.export_scene(bpy.context.evaluated_depsgraph_get()).settings
     final = settings.final.kernel_options()
     assert final["adaptive_threshold"] == 1.0 / 200  # Cycles' automatic threshold
     assert final["time_limit"] == 3.0 and final["samples"] == 200
     options = settings.kernel_options()
     assert options["diffuse_bounces"] == 2 and options["clamp_direct"] == 1.5
+    assert options["light_sampler"] == "power"
