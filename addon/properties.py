@@ -31,6 +31,15 @@ LIGHT_SAMPLER_ITEMS = (
     ),
     ("POWER", "Power", "Pick lights in proportion to their power"),
 )
+GLOSSY_SAMPLER_ITEMS = (
+    ("GGX", "GGX", "Glossy BSDF and Principled specular lobes as GGX, as Cycles renders them"),
+    (
+        "FAST_LERP",
+        "Fast Lerp",
+        "Glossy BSDF and Principled specular lobes as the Fast Lerp lobe at the smoothness "
+        "calibrated to their roughness: faster, less exact",
+    ),
+)
 DENOISING_PASS_ITEMS = (
     ("RGB", "None", "Denoise the image alone"),
     ("RGB_ALBEDO", "Albedo", "Denoise with the albedo of the first surface"),
@@ -236,6 +245,12 @@ class FastLerpRenderSettings(bpy.types.PropertyGroup):
         description="How next-event estimation picks the light it samples",
         items=LIGHT_SAMPLER_ITEMS,
         default="TREE",
+    )
+    glossy_sampler: EnumProperty(
+        name="Glossy Sampler",
+        description="How Glossy BSDF and Principled BSDF specular lobes are sampled",
+        items=GLOSSY_SAMPLER_ITEMS,
+        default="GGX",
     )
     # Light paths
     mode: EnumProperty(
