@@ -21,7 +21,8 @@ def vk_backend() -> str:
             pytrace=False,
         )
     # lavapipe compiles the path tracer at its first dispatch (27-34 s measured on the
-    # loaded 2-core VM): once here, so that no test's 30 s dispatch watchdog counts it.
+    # loaded 2-core VM), which the kernel allows 600 s: once here, so that the tests of
+    # the dispatch watchdog and their short timeouts meet a compiled pipeline.
     from fastlerp_kernel.procedural import closed_furnace
 
     fk.render(closed_furnace({"type": "diffuse"}), samples=1, max_bounces=1, backend=chosen,

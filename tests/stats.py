@@ -697,10 +697,13 @@ def z_test_images(
     hypothesis z = (mean_a - mean_b) / sqrt(var_a / n_a + var_b / n_b) is
     standard normal (central limit theorem: use enough samples per pixel, tens
     at least, for the variance estimate to be reliable), and the two-sided
-    p-value is 2 Phi(-|z|). A pixel with zero variance on both sides has
-    p = 1 if the means agree within ``exact_rtol`` (float32 sums of the same
-    value over different counts round differently) and p = 0 otherwise. The verdict rejects the
-    pixels with p below the Sidak-corrected significance over all pixels.
+    p-value is 2 Phi(-|z|). The kernel sums samples and their squares in float32,
+    so a mean carries a rounding error of up to about ``exact_rtol`` relative (sums
+    of the same value over different counts round differently) and a nearly
+    constant pixel's variance can cancel to zero: z's denominator therefore adds
+    that rounding (``exact_rtol`` x max(1, |mean_b|)) for each side in quadrature,
+    which changes nothing where the noise is larger. The verdict rejects the pixels
+    with p below the Sidak-corrected significance over all pixels.
 
     Renders: ``RenderResult.variance`` fits ``var_*``. With ``sampler="random"`` var / n is
     the variance of the mean; with the default Owen-scrambled Sobol the mean varies less
@@ -717,12 +720,10 @@ def z_test_images(
         raise ValueError("variances must be non-negative")
     if np.any(na < 1) or np.any(nb < 1):
         raise ValueError("sample counts must be at least 1")
-    se2 = va / na + vb / nb
-    diff = ma - mb
-    with np.errstate(divide="ignore", invalid="ignore"):
-        z = np.abs(diff) / np.sqrt(se2)
-    agree = np.abs(diff) <= exact_rtol * np.maximum(1.0, np.abs(mb))
-    p = np.where(se2 > 0.0, special.erfc(z / math.sqrt(2.0)), np.where(agree, 1.0, 0.0))
+    rounding = exact_rtol * np.maximum(1.0, np.abs(mb))
+    se2 = va / na + vb / nb + 2.0 * rounding**2
+    z = np.abs(ma - mb) / np.sqrt(se2)
+    p = special.erfc(z / math.sqrt(2.0))
     n_tested = int(p.size)
     a_px = sidak_alpha(alpha, n_tested)
     return ZTestResult(p, alpha, a_px, n_tested, p < a_px)

@@ -292,6 +292,10 @@ def test_z_test_zero_variance_pixels():
     m = np.array([0.0, 1.0, 0.5])
     res = stats.z_test_images(m, np.zeros(3), 10, np.array([0.0, 1.0, 0.7]), np.zeros(3), 10)
     assert res.p_values.tolist() == [1.0, 1.0, 0.0]
+    # float32 sums of 4096 samples near 0.4 round by ~1e-4 and their variance can cancel
+    # to ~0: rounding-sized differences pass, ten times rounding does not
+    near = stats.z_test_images([0.39991, 0.399], [0.0, 1e-9], [48, 48], 0.4, 0.0, 4096)
+    assert near.p_values[0] > 0.3 and near.p_values[1] < 1e-6
 
 
 def test_z_test_broadcasts_counts_and_checks_inputs():

@@ -205,7 +205,8 @@ def render(
     and a True stops the render within half a second, returning the partial
     image with ``cancelled`` set. ``threads`` applies to the CPU backend;
     ``timeout_s`` to Vulkan: a dispatch (about 25 ms of work) still running
-    after it raises VulkanTimeoutError. A lost device raises
+    after it raises VulkanTimeoutError (a device's first dispatch, which may
+    include the driver's shader compile, gets at least 600 s). A lost device raises
     VulkanDeviceLostError, a scene or image beyond a device limit
     VulkanLimitError; after any of them the next render works.
     ``light_sampler`` picks NEE's light: ``'tree'`` (the light tree, by importance

@@ -33,6 +33,10 @@ constexpr size_t kSceneBuffersBeforeFrame = 7;
 
 constexpr double kDispatchSeconds = 0.025;  // what a dispatch should take
 constexpr double kPollSeconds = 0.02;
+// The limit of a pipeline's first dispatch, when a driver may compile the shader
+// (lavapipe's JIT of the path tracer took 27-34 s on a loaded 2-core VM) and
+// timeout_s would otherwise report a slow compile as a hung dispatch.
+constexpr double kColdDispatchSeconds = 600.0;
 // Paths of the first dispatch on a hardware device, before its speed is known.
 constexpr uint64_t kFirstPaths = 1 << 18;
 // Paths in flight a device is given: a small window gets more accumulation
@@ -307,18 +311,18 @@ RenderStats render_on_device(uint32_t device, const PreparedScene &scene, uint64
   };
 
   // Waits for the job's submission, polling every kPollSeconds; returns its seconds.
-  auto wait = [&]() -> double {
+  auto wait = [&](double limit_s) -> double {
     const double t0 = now_seconds();
     for (;;) {
       bool done = with_device(device, [&](Device &dev) {
         Job &job = render_job(dev, release.generation, release.id);
-        double left = timeout_s - (now_seconds() - t0);
+        double left = limit_s - (now_seconds() - t0);
         if (job_wait(job, std::max(0.0, std::min(kPollSeconds, left)))) return true;
-        if (now_seconds() - t0 >= timeout_s) {
+        if (now_seconds() - t0 >= limit_s) {
           auto it = dev.jobs.find(release.id);
           std::unique_ptr<Job> timed_out = std::move(it->second);
           dev.jobs.erase(it);
-          job_timed_out(timed_out, timeout_s);
+          job_timed_out(timed_out, limit_s);
         }
         return false;
       });
@@ -338,7 +342,7 @@ RenderStats render_on_device(uint32_t device, const PreparedScene &scene, uint64
                sizeof(RenderCounters));
       job_submit(job);
     });
-    wait();
+    wait(timeout_s);
     with_device(device, [&](Device &dev) {
       Job &job = render_job(dev, release.generation, release.id);
       const auto *base = static_cast<const uint8_t *>(job.buffers[kReadback].mapped);
@@ -370,7 +374,7 @@ RenderStats render_on_device(uint32_t device, const PreparedScene &scene, uint64
                mask_bytes);
       job_submit(job);
     });
-    wait();
+    wait(timeout_s);
   };
 
   double last_image = -1e30;
@@ -386,16 +390,19 @@ RenderStats render_on_device(uint32_t device, const PreparedScene &scene, uint64
     while (row < tiles_y && !cancel) {
       uint32_t rows = uint32_t(
           std::min<uint64_t>(tiles_y - row, std::max<uint64_t>(1, want_paths / (n * row_paths))));
+      bool cold = false;
       with_device(device, [&](Device &dev) {
         Job &job = render_job(dev, release.generation, release.id);
         const Pipeline &pipeline = device_pipeline(dev, kRenderSpirv, sizeof kRenderSpirv,
                                                    FL_RENDER_BINDING_COUNT, sizeof(RenderPush));
+        cold = !pipeline.dispatched;
+        pipeline.dispatched = true;
         job_record(job, &pipeline);
         RenderPush push{pass_begin, pass_end, slots, row, kProbeIterations, 0, 0, 0};
         job_dispatch(job, pipeline, &push, tiles_x, rows, slots);
         job_submit(job);
       });
-      const double seconds = wait();
+      const double seconds = wait(cold ? std::max(timeout_s, kColdDispatchSeconds) : timeout_s);
       const double paths = double(n) * rows * row_paths;
       const double fitting = kDispatchSeconds * paths / std::max(seconds, 1e-6);
       want_paths = uint64_t(std::max(1.0, std::min({fitting, 4.0 * paths, double(max_paths)})));

@@ -178,6 +178,7 @@ struct Pipeline {
   VkPipeline pipeline;
   uint32_t storage_buffer_count;  // bindings 0..count-1 of set 0
   uint32_t push_constant_bytes;
+  mutable bool dispatched = false;  // a dispatch was submitted (the driver has compiled it)
 };
 
 // The resources of a submission (or of a sequence of them, one at a time).
