@@ -72,6 +72,7 @@ SETUPS = {
 TABLE_PATH = os.path.join(ROOT, "addon", "calibration_table.py")
 OSL_PATH = os.path.join(ROOT, "osl", "fast_lerp.osl")
 RESULTS_PATH = os.path.join(ROOT, "bench", "results", "calibration.json")
+LOBE_RESULTS_PATH = os.path.join(ROOT, "bench", "results", "calibration_lobe_space.json")
 
 
 def build_setup(name: str, size: int):
@@ -526,7 +527,13 @@ def verify(table, setups, args, log, cluster=None) -> None:
             entry[f"mean_{key}"] = float(np.mean(list(entry[key].values())))
 
 
-def write_table(table) -> None:
+def write_table(
+    table,
+    residual: str = "mean_error_new",
+    residual_doc: str = "the relative error the calibration measured there",
+) -> None:
+    """Rewrite addon/calibration_table.py and osl/fast_lerp.osl's table block; RESIDUAL is
+    each entry's ``residual`` (described in the module's docstring by ``residual_doc``)."""
     columns = ("s", *calibration.COLUMNS)
 
     def row(name, key):
@@ -536,10 +543,10 @@ def write_table(table) -> None:
     text = (
         '"""The calibrated proxy table of the Fast Lerp node, written by bench/calibrate.py '
         "(do not edit).\n\nKnots of smoothness s with the columns of addon/calibration.py "
-        "(COLUMNS) at each, and\nthe relative error the calibration measured there.\n"
+        f"(COLUMNS) at each, and\n{residual_doc}.\n"
         '"""\n\n'
         + "".join(row("SMOOTHNESS" if c == "s" else c, c) for c in columns)
-        + row("RESIDUAL", "mean_error_new")
+        + row("RESIDUAL", residual)
     )
     with open(TABLE_PATH, "w") as f:
         f.write(text)
@@ -597,6 +604,29 @@ def results(table, args, elapsed: float, from_cache: bool) -> dict:
     }
 
 
+def lobe_space(args, start: float, log) -> int:
+    """--lobe-space: the table fitted on the lobes (bench/lobe_fit.py), its RESIDUAL the lobe
+    distance at each knot; README's accuracy table holds its rendered verification
+    (bench/proxy_accuracy.py)."""
+    from bench import lobe_fit
+
+    table = lobe_fit.fit(args.knots, log)
+    elapsed = time.perf_counter() - start
+    print(f"{elapsed / 60:.1f} min on {platform.machine()}, {os.cpu_count()} cores")
+    if args.write:
+        write_table(table, "lobe_distance_fit", "the lobe distance of bench/lobe_fit.py the fit "
+                    "reached there (bench/calibrate.py --lobe-space)")  # fmt: skip
+    path = args.json or (LOBE_RESULTS_PATH if args.write else None)
+    if path:
+        with open(path, "w") as f:
+            json.dump({"method": "lobe space (bench/lobe_fit.py)", "minutes": elapsed / 60,
+                       "scales_cells": lobe_fit.SCALES, "incidences": lobe_fit.INCIDENCES,
+                       "machine": f"{platform.machine()}, {os.cpu_count()} cores",
+                       "knots": table}, f, indent=1)  # fmt: skip
+        print(f"wrote {', '.join(([TABLE_PATH, OSL_PATH] if args.write else []) + [path])}")
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--write", action="store_true", help="write the table into the add-on")
@@ -615,6 +645,8 @@ def main(argv=None) -> int:
                         "of N workers (default: in this process)")  # fmt: skip
     parser.add_argument("--retries", type=int, default=2, help="resubmissions of a failed task")
     parser.add_argument("--fit-only", action="store_true", help="fit, print, verify nothing")
+    parser.add_argument("--lobe-space", action="store_true", help="fit the lobes, not images "
+                        "(bench/lobe_fit.py: no renders, no verification)")  # fmt: skip
     args = parser.parse_args(argv)
     if args.size < 4 or args.samples < 1 or args.cycles_samples < 2:
         parser.error("--size must be at least 4, --samples at least 1, --cycles-samples at least 2")
@@ -625,6 +657,8 @@ def main(argv=None) -> int:
     def log(message):
         print(f"[{time.perf_counter() - start:7.1f} s] {message}", flush=True)
 
+    if args.lobe_space:
+        return lobe_space(args, start, log)
     addon.register()
     with farm(args, log) as cluster:
         setups, from_cache = render_setups(args, log, cluster)

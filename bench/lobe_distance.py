@@ -147,8 +147,8 @@ def nearest_ggx_roughness(s: float, theta: float, count: int = 20_000, seed: int
 HISTOGRAM_SIDE = 24  # square cells of 2 pi / 576 = 0.011 sr, about 6 degrees
 
 
-def _bin_masses(dirs, weights) -> np.ndarray:
-    """Masses over HISTOGRAM_SIDE^2 cells of equal solid angle with no pole: the hemisphere
+def _bin_masses(dirs, weights, side: int = HISTOGRAM_SIDE) -> np.ndarray:
+    """Masses over side^2 cells of equal solid angle with no pole: the hemisphere
     onto the unit disk by Lambert's equal-area projection, the disk onto the square by the
     inverse of Shirley and Chiu's concentric map (1997), a square grid there."""
     z = np.clip(dirs[:, 2], 0.0, 1.0)
@@ -160,7 +160,7 @@ def _bin_masses(dirs, weights) -> np.ndarray:
     a, b = r, r * local * 4.0 / math.pi
     u = np.select([quarter == 0, quarter == 1, quarter == 2], [a, -b, -a], b)
     v = np.select([quarter == 0, quarter == 1, quarter == 2], [b, a, -b], -a)
-    n = HISTOGRAM_SIDE
+    n = side
     iu = np.clip(((u + 1.0) / 2.0 * n).astype(int), 0, n - 1)
     iv = np.clip(((v + 1.0) / 2.0 * n).astype(int), 0, n - 1)
     return np.bincount(iu * n + iv, weights=weights, minlength=n * n)
