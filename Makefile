@@ -3,7 +3,7 @@
 #   make bench  prints the benchmarks' figures
 #   make extension  builds the Blender extension zip into build/extension/
 #   make demo   renders the demo scene to out/demo.png and out/demo.exr
-#   make calibrate       refits the node's Cycles proxy (python -m bench.calibrate --write, ~20 min)
+#   make calibrate       refits the node's Cycles proxy in lobe space (python -m bench.calibrate --lobe-space --write, ~5 min)
 #   make bench-standard  the nine-material benchmark against Cycles (python -m bench.standard, ~30 min)
 #   make bench-many-lights  light tree, power CDF and Cycles on 120 lights (python -m bench.many_lights, ~3 min)
 #   make bench-clean     adaptive sampling and the Quality presets (python -m bench.clean_image, ~5 min)
@@ -94,7 +94,7 @@ bench: setup
 	HOME=$$(mktemp -d) $(PY) -m bench.export
 
 calibrate: setup
-	HOME=$$(mktemp -d) $(PY) -m bench.calibrate --write
+	HOME=$$(mktemp -d) $(PY) -m bench.calibrate --lobe-space --write
 
 bench-standard: setup
 	HOME=$$(mktemp -d) $(PY) -m bench.standard

@@ -23,7 +23,9 @@ def test_calibrated_proxy_beats_the_single_lobe_proxy_on_an_unseen_small_light_s
 ):
     cycles = importlib.import_module(f"{extension.__name__}.addon.compare.cycles")
     kernel = importlib.import_module(f"{extension.__name__}.addon.compare.kernel")
-    scene = proxy_accuracy.unseen_scene(16)
+    # 32 pixels: at 16 the lobe-space table's sharp second lobe makes Cycles' highlight
+    # pixels so noisy that the error swung 22.9-27.9% between two seeds (noise floor 8.2%).
+    scene = proxy_accuracy.unseen_scene(32)
     exported = kernel.exported_scene(bpy.context.evaluated_depsgraph_get()).scene
     masks = lerp_masks(kernel, exported)
     fast_lerp, _, _ = kernel.render(exported, 1024, 3, proxy_accuracy.BOUNCES, "nee")
@@ -38,8 +40,9 @@ def test_calibrated_proxy_beats_the_single_lobe_proxy_on_an_unseen_small_light_s
         if mat.name.startswith("s = "):
             single_lobe.use_in_material(mat)
     single = cycles_image()
-    # The mid-range spheres, where the single lobe missed most (the issue's 30% at s = 0.35-0.6;
-    # bench/proxy_accuracy.py at 32 pixels: 28.6% -> 25.0% and 28.6% -> 27.2%).
+    # The mid-range spheres, where the single lobe missed most (the issue's 30% at s = 0.35-0.6).
+    # Measured here with the lobe-space table: 29.6% -> 25.4% (seeds 5 and 6 alike, noise
+    # floor 4.9%); bench/proxy_accuracy.py at 96 pixels: 33.6% -> 25.8% and 35.8% -> 31.0%.
     weight = masks[0.35] + masks[0.6]
     error_calibrated = stats.relative_error(fast_lerp, calibrated, weight)
     error_single = stats.relative_error(fast_lerp, single, weight)
