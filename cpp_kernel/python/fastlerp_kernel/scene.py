@@ -20,7 +20,15 @@ A scene holds:
     ``{"type": "diffuse", "color": rgb}``
     ``{"type": "lerp", "color": rgb, "smoothness": s}`` the paper's sampler
     ``{"type": "ggx", "color": rgb, "roughness": r}`` Blender's Glossy BSDF
-    (alpha = r^2, no Fresnel)
+    (alpha = r^2, no Fresnel); ``"multiscatter": True`` its Multiscatter GGX
+    (Cycles' energy compensation; default False: single scattering)
+    ``{"type": "dielectric", "color": base, "roughness": r, "ior": 1.5,
+    "specular_ior_level": 0.5, "specular_tint": rgb, "multiscatter": True}`` the
+    Principled BSDF at Metallic 0: its specular layer over the diffuse base colour,
+    and ``{"type": "metal", "color": base, "roughness": r, "specular_tint": rgb,
+    "multiscatter": True}`` at Metallic 1 (F82-Tint); a ``mix`` of the two by
+    Metallic is Principled's metallic split. ``"smoothness": s`` renders their
+    specular lobe with the Fast Lerp lobe at s instead of GGX.
     ``{"type": "emission", "color": rgb, "strength": k}`` emitted radiance
     colour * k in W / (m^2 sr), as Cycles' Emission shader on a mesh
     (two-sided); it does not reflect.
@@ -29,13 +37,16 @@ A scene holds:
     colour, importance-sampled from its tables (measured.h); a scene file keeps
     the file's absolute path, so a table made in memory is written first.
     Any material may add ``"emission": rgb``, radiance emitted on both sides
-    on top of its reflection.
+    on top of its reflection; a top-level one may add ``"emission_color"``, a
+    texture input whose colour multiplies its emission at each point (a textured
+    Emission Color; next-event estimation reads it at the sampled point).
     ``color``, ``smoothness`` and ``roughness`` may instead be a texture
     input ``{"texture": index into textures, "channel": "rgb" | "r" | "g" |
     "b" | "a" (rgb: the colour, or its luminance for a scalar), "interpolation":
     "linear" | "closest", "extension": "repeat" | "extend" | "clip",
-    "mapping": 2x4 rows giving (u', v') = M (u, v, 0, 1)}``, as Blender's Image
-    Texture node behind a Mapping node.
+    "mapping": 2x4 rows giving (u', v') = M (u, v, 0, 1), "factor": rgb for a
+    colour, a number for a scalar (default 1)}``, as Blender's Image Texture node
+    behind a Mapping node and before a Multiply node (the value times the factor).
     ``"normal_map"``: a texture input with a ``"strength"`` (default 1): a
     tangent-space normal map as Blender's Normal Map node, the tangent from the
     mesh's uvs (per triangle: dp/du).
