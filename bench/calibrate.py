@@ -21,8 +21,12 @@ lerp lobe at normal incidence (or the single-lobe proxy's where that is sharper)
 Usage (bpy module, HOME in a temporary folder):
     HOME=$(mktemp -d) .venv/bin/python -m bench.calibrate [--write] [--cache DIR]
         [--workers N | --scheduler tcp://HOST:8786] [--knots 0,0.5,1] [--setups world,sun]
+    HOME=$(mktemp -d) .venv/bin/python -m bench.calibrate --lobe-space [--write]
+--lobe-space fits the lobes instead of images (bench/lobe_fit.py, the shipped table: about
+5 minutes, no renders, no verification; bench/proxy_accuracy.py verifies it on renders).
 --write rewrites addon/calibration_table.py, the table block of osl/fast_lerp.osl and
-bench/results/calibration.json (--json PATH writes the results elsewhere). --workers and
+bench/results/calibration.json (calibration_lobe_space.json with --lobe-space; --json PATH
+writes the results elsewhere). --workers and
 --scheduler render on the farm's Dask cluster (README, Render farm); by default the
 renders run in this process. The table's settings (README) take about 35 minutes on the
 2-core development machine with the renders, 12 from their cache; the defaults several times that.
@@ -47,7 +51,7 @@ import scipy.optimize
 import addon
 from addon import calibration, nodes
 from addon.compare import cycles, kernel, metrics
-from bench import single_lobe
+from bench import lobe_fit, single_lobe
 from bench.scenes import bpy_scene
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -429,13 +433,7 @@ def fit_knot(setups, s, previous: dict | None) -> dict:
         if kept_error is None or kept_error - error > TERM_GAIN:
             kept, kept_error = params, error
             used.append(stage)
-    if "second lobe" not in used:
-        kept["ROUGHNESS_2"] = kept["ROUGHNESS"]
-    elif kept["ROUGHNESS_2"] > kept["ROUGHNESS"]:
-        # The same proxy with the lobes named so that the first is the rougher at every
-        # knot (1 - clamp(y) = clamp(1 - y)): the columns then interpolate between knots.
-        kept["ROUGHNESS"], kept["ROUGHNESS_2"] = kept["ROUGHNESS_2"], kept["ROUGHNESS"]
-        kept["GLOSSY_2"], kept["GLOSSY_2_SLOPE"] = 1.0 - kept["GLOSSY_2"], -kept["GLOSSY_2_SLOPE"]
+    lobe_fit.ordered_lobes(kept, "second lobe" in used)
     return {"s": s, **kept, "terms": used, "fit_error": errors, "roughness_floor": floor}
 
 
@@ -608,8 +606,6 @@ def lobe_space(args, start: float, log) -> int:
     """--lobe-space: the table fitted on the lobes (bench/lobe_fit.py), its RESIDUAL the lobe
     distance at each knot; README's accuracy table holds its rendered verification
     (bench/proxy_accuracy.py)."""
-    from bench import lobe_fit
-
     table = lobe_fit.fit(args.knots, log)
     elapsed = time.perf_counter() - start
     print(f"{elapsed / 60:.1f} min on {platform.machine()}, {os.cpu_count()} cores")

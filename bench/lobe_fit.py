@@ -121,6 +121,17 @@ def clipped(p: dict) -> dict:
     return {k: min(max(float(v), BOUNDS[k][0]), BOUNDS[k][1]) for k, v in p.items()}
 
 
+def ordered_lobes(kept: dict, second: bool) -> None:
+    """In place: without a second lobe its roughness is the first's; with one, the same proxy
+    with the lobes named so that the first is the rougher at every knot (1 - clamp(y) =
+    clamp(1 - y)), so that the columns interpolate between knots (bench/calibrate.py too)."""
+    if not second:
+        kept["ROUGHNESS_2"] = kept["ROUGHNESS"]
+    elif kept["ROUGHNESS_2"] > kept["ROUGHNESS"]:
+        kept["ROUGHNESS"], kept["ROUGHNESS_2"] = kept["ROUGHNESS_2"], kept["ROUGHNESS"]
+        kept["GLOSSY_2"], kept["GLOSSY_2_SLOPE"] = 1.0 - kept["GLOSSY_2"], -kept["GLOSSY_2_SLOPE"]
+
+
 def fit_knot(lobes: Lobes, s: float, gain: float = 0.01, scales=SCALES, seed: int = 1) -> dict:
     """The proxy at one interior knot: each stage of STAGES (differential evolution, then
     Nelder-Mead) kept only where it lowers the distance by ``gain``."""
@@ -143,11 +154,7 @@ def fit_knot(lobes: Lobes, s: float, gain: float = 0.01, scales=SCALES, seed: in
         if kept_d is None or kept_d - d > gain:
             kept, kept_d = params, d
             used.append(stage)
-    if "second lobe" not in used:
-        kept["ROUGHNESS_2"] = kept["ROUGHNESS"]
-    elif kept["ROUGHNESS_2"] > kept["ROUGHNESS"]:
-        kept["ROUGHNESS"], kept["ROUGHNESS_2"] = kept["ROUGHNESS_2"], kept["ROUGHNESS"]
-        kept["GLOSSY_2"], kept["GLOSSY_2_SLOPE"] = 1.0 - kept["GLOSSY_2"], -kept["GLOSSY_2_SLOPE"]
+    ordered_lobes(kept, "second lobe" in used)
     return {"s": s, **kept, "terms": used, "lobe_distance": found, "lobe_distance_fit": kept_d}
 
 
