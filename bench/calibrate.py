@@ -21,8 +21,12 @@ lerp lobe at normal incidence (or the single-lobe proxy's where that is sharper)
 Usage (bpy module, HOME in a temporary folder):
     HOME=$(mktemp -d) .venv/bin/python -m bench.calibrate [--write] [--cache DIR]
         [--workers N | --scheduler tcp://HOST:8786] [--knots 0,0.5,1] [--setups world,sun]
+    HOME=$(mktemp -d) .venv/bin/python -m bench.calibrate --lobe-space [--write]
+--lobe-space fits the lobes instead of images (bench/lobe_fit.py, the shipped table: about
+5 minutes, no renders, no verification; bench/proxy_accuracy.py verifies it on renders).
 --write rewrites addon/calibration_table.py, the table block of osl/fast_lerp.osl and
-bench/results/calibration.json (--json PATH writes the results elsewhere). --workers and
+bench/results/calibration.json (calibration_lobe_space.json with --lobe-space; --json PATH
+writes the results elsewhere). --workers and
 --scheduler render on the farm's Dask cluster (README, Render farm); by default the
 renders run in this process. The table's settings (README) take about 35 minutes on the
 2-core development machine with the renders, 12 from their cache; the defaults several times that.
@@ -47,7 +51,7 @@ import scipy.optimize
 import addon
 from addon import calibration, nodes
 from addon.compare import cycles, kernel, metrics
-from bench import single_lobe
+from bench import lobe_fit, single_lobe
 from bench.scenes import bpy_scene
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -72,6 +76,7 @@ SETUPS = {
 TABLE_PATH = os.path.join(ROOT, "addon", "calibration_table.py")
 OSL_PATH = os.path.join(ROOT, "osl", "fast_lerp.osl")
 RESULTS_PATH = os.path.join(ROOT, "bench", "results", "calibration.json")
+LOBE_RESULTS_PATH = os.path.join(ROOT, "bench", "results", "calibration_lobe_space.json")
 
 
 def build_setup(name: str, size: int):
@@ -428,13 +433,7 @@ def fit_knot(setups, s, previous: dict | None) -> dict:
         if kept_error is None or kept_error - error > TERM_GAIN:
             kept, kept_error = params, error
             used.append(stage)
-    if "second lobe" not in used:
-        kept["ROUGHNESS_2"] = kept["ROUGHNESS"]
-    elif kept["ROUGHNESS_2"] > kept["ROUGHNESS"]:
-        # The same proxy with the lobes named so that the first is the rougher at every
-        # knot (1 - clamp(y) = clamp(1 - y)): the columns then interpolate between knots.
-        kept["ROUGHNESS"], kept["ROUGHNESS_2"] = kept["ROUGHNESS_2"], kept["ROUGHNESS"]
-        kept["GLOSSY_2"], kept["GLOSSY_2_SLOPE"] = 1.0 - kept["GLOSSY_2"], -kept["GLOSSY_2_SLOPE"]
+    lobe_fit.ordered_lobes(kept, "second lobe" in used)
     return {"s": s, **kept, "terms": used, "fit_error": errors, "roughness_floor": floor}
 
 
@@ -526,7 +525,13 @@ def verify(table, setups, args, log, cluster=None) -> None:
             entry[f"mean_{key}"] = float(np.mean(list(entry[key].values())))
 
 
-def write_table(table) -> None:
+def write_table(
+    table,
+    residual: str = "mean_error_new",
+    residual_doc: str = "the relative error the calibration measured there",
+) -> None:
+    """Rewrite addon/calibration_table.py and osl/fast_lerp.osl's table block; RESIDUAL is
+    each entry's ``residual`` (described in the module's docstring by ``residual_doc``)."""
     columns = ("s", *calibration.COLUMNS)
 
     def row(name, key):
@@ -536,10 +541,10 @@ def write_table(table) -> None:
     text = (
         '"""The calibrated proxy table of the Fast Lerp node, written by bench/calibrate.py '
         "(do not edit).\n\nKnots of smoothness s with the columns of addon/calibration.py "
-        "(COLUMNS) at each, and\nthe relative error the calibration measured there.\n"
+        f"(COLUMNS) at each, and\n{residual_doc}.\n"
         '"""\n\n'
         + "".join(row("SMOOTHNESS" if c == "s" else c, c) for c in columns)
-        + row("RESIDUAL", "mean_error_new")
+        + row("RESIDUAL", residual)
     )
     with open(TABLE_PATH, "w") as f:
         f.write(text)
@@ -597,6 +602,27 @@ def results(table, args, elapsed: float, from_cache: bool) -> dict:
     }
 
 
+def lobe_space(args, start: float, log) -> int:
+    """--lobe-space: the table fitted on the lobes (bench/lobe_fit.py), its RESIDUAL the lobe
+    distance at each knot; README's accuracy table holds its rendered verification
+    (bench/proxy_accuracy.py)."""
+    table = lobe_fit.fit(args.knots, log)
+    elapsed = time.perf_counter() - start
+    print(f"{elapsed / 60:.1f} min on {platform.machine()}, {os.cpu_count()} cores")
+    if args.write:
+        write_table(table, "lobe_distance_fit", "the lobe distance of bench/lobe_fit.py the fit "
+                    "reached there (bench/calibrate.py --lobe-space)")  # fmt: skip
+    path = args.json or (LOBE_RESULTS_PATH if args.write else None)
+    if path:
+        with open(path, "w") as f:
+            json.dump({"method": "lobe space (bench/lobe_fit.py)", "minutes": elapsed / 60,
+                       "scales_cells": lobe_fit.SCALES, "incidences": lobe_fit.INCIDENCES,
+                       "machine": f"{platform.machine()}, {os.cpu_count()} cores",
+                       "knots": table}, f, indent=1)  # fmt: skip
+        print(f"wrote {', '.join(([TABLE_PATH, OSL_PATH] if args.write else []) + [path])}")
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--write", action="store_true", help="write the table into the add-on")
@@ -615,6 +641,8 @@ def main(argv=None) -> int:
                         "of N workers (default: in this process)")  # fmt: skip
     parser.add_argument("--retries", type=int, default=2, help="resubmissions of a failed task")
     parser.add_argument("--fit-only", action="store_true", help="fit, print, verify nothing")
+    parser.add_argument("--lobe-space", action="store_true", help="fit the lobes, not images "
+                        "(bench/lobe_fit.py: no renders, no verification)")  # fmt: skip
     args = parser.parse_args(argv)
     if args.size < 4 or args.samples < 1 or args.cycles_samples < 2:
         parser.error("--size must be at least 4, --samples at least 1, --cycles-samples at least 2")
@@ -625,6 +653,8 @@ def main(argv=None) -> int:
     def log(message):
         print(f"[{time.perf_counter() - start:7.1f} s] {message}", flush=True)
 
+    if args.lobe_space:
+        return lobe_space(args, start, log)
     addon.register()
     with farm(args, log) as cluster:
         setups, from_cache = render_setups(args, log, cluster)
