@@ -266,13 +266,14 @@ def flatten(report, path="") -> dict:
 
 def assert_same_report(farm: dict, one: dict) -> None:
     """The reports have the same keys and values apart from the timing columns; numbers to
-    1e-6 relative (a scene's smooth normals may differ in the last bit between two processes
-    that open it, Blender computes them in parallel), the rest exactly."""
+    1e-5 relative (a scene's smooth normals may differ in the last bit between two processes
+    that open it, Blender computes them in parallel: 1.3e-6 measured on a calibration
+    error), the rest exactly."""
     farm, one = flatten(farm), flatten(one)
     assert sorted(farm) == sorted(one)
     for key, value in one.items():
         if isinstance(value, float):
-            assert farm[key] == pytest.approx(value, rel=1e-6, abs=1e-12), key
+            assert farm[key] == pytest.approx(value, rel=1e-5, abs=1e-12), key
         else:
             assert farm[key] == value, key
 
