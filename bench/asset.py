@@ -40,7 +40,7 @@ import numpy as np
 
 import addon
 from addon.compare import cycles, kernel
-from bench import calibrate
+from bench import calibrate, elapsed_log
 from bench.scenes import asset_scene
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -125,8 +125,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     start = time.perf_counter()
 
-    def log(message):
-        print(f"[{time.perf_counter() - start:7.1f} s] {message}", flush=True)
+    log = elapsed_log(start)
 
     addon.register()
     variants = VARIANTS if args.variants == "all" else VARIANTS[:1]

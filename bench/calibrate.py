@@ -51,7 +51,7 @@ import scipy.optimize
 import addon
 from addon import calibration, nodes
 from addon.compare import cycles, kernel, metrics
-from bench import lobe_fit, single_lobe
+from bench import elapsed_log, lobe_fit, single_lobe
 from bench.scenes import bpy_scene
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -650,8 +650,7 @@ def main(argv=None) -> int:
         parser.error("--workers and --retries must be at least 0")
     start = time.perf_counter()
 
-    def log(message):
-        print(f"[{time.perf_counter() - start:7.1f} s] {message}", flush=True)
+    log = elapsed_log(start)
 
     if args.lobe_space:
         return lobe_space(args, start, log)

@@ -31,6 +31,7 @@ from addon import export, properties, session
 from addon.compare import cycles, metrics
 from addon.compare.report_files import nan_to_none
 from addon.compare.run import _machine
+from bench import elapsed_log
 from bench.scenes import standard_scene
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -146,8 +147,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     start = time.perf_counter()
 
-    def log(message):
-        print(f"[{time.perf_counter() - start:7.1f} s] {message}", flush=True)
+    log = elapsed_log(start)
 
     addon.register()
     scene = standard_scene.build(args.material, size=args.size, bounces=BOUNCES,

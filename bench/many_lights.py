@@ -34,6 +34,7 @@ import numpy as np
 import addon
 from addon.compare import cycles, kernel, metrics
 from addon.compare.run import parse_samples
+from bench import elapsed_log
 from bench.scenes import bpy_scene
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -102,8 +103,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     start = time.perf_counter()
 
-    def log(message):
-        print(f"[{time.perf_counter() - start:7.1f} s] {message}", flush=True)
+    log = elapsed_log(start)
 
     addon.register()
     scene = build(args.size, args.points, args.areas, args.torus, args.bounces)

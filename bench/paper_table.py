@@ -43,6 +43,7 @@ import addon
 from addon.compare import kernel, metrics
 from addon.compare.report_files import nan_to_none
 from addon.compare.run import _machine, parse_samples
+from bench import elapsed_log
 from bench.scenes import standard_scene
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -251,8 +252,7 @@ def main(argv=None) -> int:
     check_kernel()
     start = time.perf_counter()
 
-    def log(message):
-        print(f"[{time.perf_counter() - start:7.1f} s] {message}", flush=True)
+    log = elapsed_log(start)
 
     addon.register()
     base, index = standard_kernel_scene(args.size)

@@ -28,7 +28,7 @@ import numpy as np
 import addon
 from addon import calibration
 from addon.compare import cycles, kernel
-from bench import calibrate, single_lobe
+from bench import calibrate, elapsed_log, single_lobe
 from bench.scenes import bpy_scene, standard_scene
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -97,8 +97,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     start = time.perf_counter()
 
-    def log(message):
-        print(f"[{time.perf_counter() - start:7.1f} s] {message}", flush=True)
+    log = elapsed_log(start)
 
     addon.register()
     rows = []

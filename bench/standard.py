@@ -21,6 +21,7 @@ import time
 
 import addon
 from addon.compare.run import CompareOptions, compare, parse_samples, run_to_end
+from bench import elapsed_log
 from bench.scenes import standard_scene
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -117,8 +118,7 @@ def main(argv=None) -> int:
             )
     start = time.perf_counter()
 
-    def log(message):
-        print(f"[{time.perf_counter() - start:7.1f} s] {message}", flush=True)
+    log = elapsed_log(start)
 
     addon.register()
     results = [run_material(name, args, log) for name in names]
