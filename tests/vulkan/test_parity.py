@@ -240,11 +240,20 @@ def test_lerp_pdf_is_as_accurate_as_the_cpu(vk_backend, s, wo_name):
 @pytest.mark.parametrize("seed", SEEDS)
 @pytest.mark.parametrize(
     ("pixel", "group", "total"),
-    [(0, 0, 1), (9, 1, 100), (65_535, 2, 4096), (2**32 - 1, 2001, 3000)],
+    [
+        (0, 0, 1),
+        (9, 1, 100),
+        (65_535, 2, 4096),
+        (77, 3, 64),
+        (1_000, 4, 513),
+        (5, 2046, 256),
+        (2**32 - 1, 2001, 3000),
+    ],
 )
 def test_sampler_uniforms_are_bit_identical(vk_backend, sampler, seed, pixel, group, total):
-    """sampler.h's uniforms (Sobol: shuffle, generator matrices, Owen scrambles; random:
-    pcg4d) of a pixel's samples 0 <= i < total: the same bits on both backends."""
+    """sampler.h's uniforms (Sobol: shuffle, generator matrices to dimension 19, Owen
+    scrambles, the probes' flipped bits; random: pcg4d) of a pixel's samples 0 <= i < total:
+    the same bits on both backends."""
     cpu = fk.sampler_uniforms(sampler, pixel, total, group, seed, total)
     gpu = vulkan.sampler_uniforms(sampler, pixel, total, group, seed, total, backend=vk_backend)
     np.testing.assert_array_equal(gpu, cpu)

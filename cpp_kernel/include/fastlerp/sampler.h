@@ -9,10 +9,12 @@
  *   SOBOL   (default) Owen-scrambled Sobol after Burley, "Practical
  *           Hash-based Owen Scrambling", JCGT 9(4), 2020, with Joe and Kuo's
  *           direction numbers. The primary groups (the camera and the first
- *           vertex's BSDF and light groups) are dimensions 0-11 of one
- *           pattern (FL_SAMPLER_PRIMARY_DIMS), so that the pixel position,
- *           the first bounce's lobe and its light sample are stratified
- *           jointly; every later group is its own 4D pattern of dimensions
+ *           two vertices' BSDF and light groups) are dimensions 0-19 of one
+ *           pattern, so that the pixel position, the first two bounces'
+ *           lobes and their light samples are stratified jointly; the
+ *           first vertex's extra BSDF samples (probes) are its lobe's
+ *           uniforms with leading bits flipped (sampler_probe_flip); every
+ *           later group is its own 4D pattern of dimensions
  *           0-3. Each pattern shuffles the sample index with its own nested
  *           uniform scramble (Burley section 4, padding by shuffling) and
  *           Owen-scrambles each of its dimensions, seeded by a hash of
@@ -47,7 +49,7 @@
         w: jitter of the lerp density estimate */
 #define FL_SAMPLER_GROUPS_PER_BOUNCE 2u
 /* + k: the first vertex's extra BSDF sample k < FL_SAMPLER_MAX_PROBES of direct
- * light (integrator.h). x, y, z: BSDF sample. */
+ * light (integrator.h). x, y, z: BSDF sample; Sobol derives it from group 1. */
 #define FL_SAMPLER_GROUP_PROBE 2044u
 #define FL_SAMPLER_MAX_PROBES 4u
 /* Groups a sample may use: the random sampler's key packs (sample index,
@@ -58,20 +60,20 @@
 
 /* The Sobol table: dimensions 0 .. FL_SOBOL_DIMS - 1, index bits 0 .. FL_SOBOL_BITS - 1
  * (the shuffled index stays below FL_SAMPLER_MAX_SAMPLES = 2^21). */
-#define FL_SOBOL_DIMS 12u
+#define FL_SOBOL_DIMS 20u
 #define FL_SOBOL_BITS 21u
-#define FL_SOBOL_COLUMNS 231 /* (FL_SOBOL_DIMS - 1) * FL_SOBOL_BITS */
-/* The primary groups are groups 0 .. FL_SAMPLER_PRIMARY_GROUPS - 1: camera, BSDF and light of
- * bounce 0. */
-#define FL_SAMPLER_PRIMARY_GROUPS 3u
+#define FL_SOBOL_COLUMNS 399 /* (FL_SOBOL_DIMS - 1) * FL_SOBOL_BITS */
+/* The primary groups are groups 0 .. FL_SAMPLER_PRIMARY_GROUPS - 1: the camera and the BSDF
+ * and light groups of bounces 0 and 1. */
+#define FL_SAMPLER_PRIMARY_GROUPS 5u
 
 FL_NAMESPACE_BEGIN
 
-/* Sobol generator matrices of dimensions 1-11 (dimension 0 is the identity),
+/* Sobol generator matrices of dimensions 1-19 (dimension 0 is the identity),
  * Joe and Kuo's new-joe-kuo-6.21201 (scipy.stats.qmc.Sobol's): column k of
  * dimension d (the image of index bit k) at (d - 1) * FL_SOBOL_BITS + k,
  * bit-reversed so that bit 0 is the value's most significant. A constant
- * array rather than a storage buffer: 924 bytes, no binding, and one source
+ * array rather than a storage buffer: 1596 bytes, no binding, and one source
  * for both languages. */
 #ifdef __cplusplus
 #define FL_TABLE const
@@ -111,7 +113,31 @@ FL_TABLE uint fl_sobol_columns[FL_SOBOL_COLUMNS] = {
     0x00005011u, 0x0000f034u, 0x0001b07cu, 0x0003e8ccu, 0x00060dfau, 0x000d1f83u, 0x0011b187u,
     0x00000001u, 0x00000002u, 0x00000004u, 0x0000000cu, 0x0000001au, 0x00000035u, 0x00000069u,
     0x000000d4u, 0x0000012bu, 0x00000290u, 0x00000547u, 0x00000a4au, 0x00001472u, 0x000038e3u,
-    0x00007946u, 0x0000e648u, 0x0001c876u, 0x00038cefu, 0x0005195cu, 0x0009227du, 0x0011dc1fu};
+    0x00007946u, 0x0000e648u, 0x0001c876u, 0x00038cefu, 0x0005195cu, 0x0009227du, 0x0011dc1fu,
+    0x00000001u, 0x00000003u, 0x00000005u, 0x0000000au, 0x0000001fu, 0x00000031u, 0x00000047u,
+    0x000000ccu, 0x000001f0u, 0x00000284u, 0x000005a9u, 0x00000e7au, 0x0000101bu, 0x00002438u,
+    0x0000685du, 0x0000ecf7u, 0x000161a8u, 0x0003f679u, 0x0006d81eu, 0x00092c32u, 0x00117042u,
+    0x00000001u, 0x00000003u, 0x00000006u, 0x00000009u, 0x0000001cu, 0x00000023u, 0x00000042u,
+    0x000000c5u, 0x0000018fu, 0x00000255u, 0x0000073fu, 0x000008a1u, 0x00001007u, 0x0000300au,
+    0x0000601au, 0x0000902au, 0x0001c05eu, 0x000230e6u, 0x000421cdu, 0x000c5290u, 0x0018f6b0u,
+    0x00000001u, 0x00000002u, 0x00000004u, 0x0000000fu, 0x00000015u, 0x0000002au, 0x00000059u,
+    0x000000b9u, 0x00000178u, 0x0000033au, 0x000004beu, 0x000008b1u, 0x00001124u, 0x0000238eu,
+    0x000045d7u, 0x0000fbaeu, 0x000145d6u, 0x00028bacu, 0x0005c5d2u, 0x000b4ba3u, 0x001685c7u,
+    0x00000001u, 0x00000003u, 0x00000004u, 0x0000000bu, 0x0000001bu, 0x00000023u, 0x00000062u,
+    0x000000a1u, 0x000001a5u, 0x0000036eu, 0x000005b5u, 0x00000d56u, 0x000015b4u, 0x00003d55u,
+    0x000055b0u, 0x00008d5eu, 0x0001e5abu, 0x0002bd7du, 0x0007c5c9u, 0x0008addcu, 0x001d946cu,
+    0x00000001u, 0x00000002u, 0x00000004u, 0x0000000fu, 0x0000001cu, 0x00000028u, 0x0000006fu,
+    0x000000e6u, 0x000001f1u, 0x0000020au, 0x00000551u, 0x00000ff0u, 0x00001548u, 0x00002fd5u,
+    0x0000553fu, 0x0000df14u, 0x000194bdu, 0x00025dd0u, 0x00076072u, 0x000c30ccu, 0x0018619au,
+    0x00000001u, 0x00000003u, 0x00000004u, 0x0000000fu, 0x00000016u, 0x00000026u, 0x0000006cu,
+    0x000000b6u, 0x00000182u, 0x00000207u, 0x0000074bu, 0x00000fd9u, 0x00001730u, 0x00003f4au,
+    0x000056dau, 0x0000cdf4u, 0x00013005u, 0x0002a00cu, 0x0007e012u, 0x0009f029u, 0x001f807au,
+    0x00000001u, 0x00000002u, 0x00000005u, 0x0000000au, 0x00000019u, 0x0000002fu, 0x00000075u,
+    0x000000ddu, 0x000001e7u, 0x000003a9u, 0x00000438u, 0x00000c0bu, 0x000015dbu, 0x00002faau,
+    0x000041ffu, 0x00008384u, 0x0001c448u, 0x00025cdcu, 0x0006d425u, 0x000f0c2cu, 0x001965b2u,
+    0x00000001u, 0x00000003u, 0x00000007u, 0x0000000du, 0x0000001du, 0x0000003cu, 0x00000073u,
+    0x00000082u, 0x00000184u, 0x0000038au, 0x00000690u, 0x00000ea1u, 0x00001e4fu, 0x00003971u,
+    0x00004006u, 0x0000c00eu, 0x0001c01au, 0x00034031u, 0x0007406eu, 0x000f00beu, 0x001cc1f7u};
 
 /* The 32 bits of x in reverse order. */
 FL_FN uint fl_reverse_bits(uint x) {
@@ -192,33 +218,71 @@ FL_FN uvec4 sobol_reversed4(uint index, uvec4 dims) {
  * position (0, 1), the first lobe (2-4: GGX and the cosine take 2-3, Fast
  * Lerp's lobe weight 2 and its cosine 3-4), the point on the light (5, 6),
  * the light pick (7), the lerp jitter (8), the lens (9, 10), the first
- * roulette (11); dimensions 0-3 for every other group. On the standard scene
- * at 48 x 48 pixels, 64 spp, this joint pattern has 0.61-0.97x the sphere's
- * variance of one 4D pattern per group over the nine materials (README, the
- * standard benchmark). */
+ * roulette (11), then the second vertex's lobe (15-17; with the first
+ * lobe's (2, 3) its (15, 16) is a (t, m, 4)-net, t = 2-5 for m = 4-12, and
+ * it measured less noisy on chalk than 12-14), its point on the light (12,
+ * 13), pick (14), lerp jitter (18) and roulette (19); dimensions 0-3 for
+ * every other group. On the standard scene at 48 x 48 pixels, 64 spp, the
+ * joint pattern of the first vertex has 0.61-0.97x the sphere's variance
+ * of one 4D pattern per group over the nine materials (README, the
+ * standard benchmark); cpp_kernel/README (Random numbers) has the second
+ * vertex's figures. */
 FL_FN uvec4 sampler_group_dims(uint group) {
   if (group == 0u) return uvec4(0u, 1u, 9u, 10u);
   if (group == 1u) return uvec4(2u, 3u, 4u, 11u);
   if (group == 2u) return uvec4(5u, 6u, 7u, 8u);
+  if (group == 3u) return uvec4(15u, 16u, 17u, 19u);
+  if (group == 4u) return uvec4(12u, 13u, 14u, 18u);
   return uvec4(0u, 1u, 2u, 3u);
 }
 
-/* Four uniforms of one group: Owen-scrambled Sobol point `index` (global
- * sample index, masked to [0, mask]) of the pattern of (pixel, seed) for
- * the primary groups, of (pixel, group, seed) for the others; each
- * dimension scrambled by its own seed. */
-FL_FN vec4 sobol_uniform4(uint pixel, uint index, uint group, uint seed_lo, uint seed_hi,
-                          uint mask) {
+/* The bits that probe k < FL_SAMPLER_MAX_PROBES flips in the first BSDF
+ * group's words: the four lobes of a sample (the path's and the probes')
+ * take the two leading bits of (x, y, z) from points 0-3 of a digital net,
+ * (y, z) = Sobol dimensions (0, 1) (a (0, 2, 2)-net) and x = z, so that a
+ * sample's four directions lie in four strata of each uniform and of the
+ * pair (y, z), and each is as stratified against the pixel position as the
+ * path's own lobe (a flip of leading bits is a digital shift, which keeps
+ * every net); probes 3-6 flip the third bit as well, so that up to eight
+ * lobes lie in eight strata of each uniform. w (roulette) is not flipped:
+ * probes do not read it. */
+FL_FN uvec4 sampler_probe_flip(uint k) {
+  uint j = k + 1u;
+  uint b0 = j & 1u;
+  uint b1 = (j >> 1u) & 1u;
+  uint rest = (j >> 2u) << 29u;
+  uint d0 = (b0 << 31u) | (b1 << 30u) | rest;        /* Sobol dimension 0: 0, 1/2, 1/4, 3/4 */
+  uint d1 = ((b0 ^ b1) << 31u) | (b1 << 30u) | rest; /* dimension 1: 0, 1/2, 3/4, 1/4 */
+  return uvec4(d1, d0, d1, 0u);
+}
+
+/* The four scrambled words of one group, uniforms times 2^32: Owen-scrambled
+ * Sobol point `index` (global sample index, masked to [0, mask]) of the
+ * pattern of (pixel, seed) for the primary groups, of (pixel, group, seed)
+ * for the others; each dimension scrambled by its own seed. */
+FL_FN uvec4 sobol_words4(uint pixel, uint index, uint group, uint seed_lo, uint seed_hi,
+                         uint mask) {
   uint pattern = group < FL_SAMPLER_PRIMARY_GROUPS ? 0u : group;
   uvec4 seeds = rng_pcg4d(uvec4(pixel, pattern, seed_lo, seed_hi ^ 0x5ab1e5u));
   uvec4 dims = sampler_group_dims(group);
   uvec4 r = sobol_reversed4(sobol_shuffled_index(index, seeds.x, mask), dims);
   uvec4 h = uvec4(fl_hash_uint(seeds.y ^ dims.x), fl_hash_uint(seeds.z ^ dims.y),
                   fl_hash_uint(seeds.w ^ dims.z), fl_hash_uint(seeds.y ^ seeds.w ^ dims.w));
-  return vec4(rng_to_unit_float(fl_reverse_bits(fl_owen_reversed(r.x, h.x))),
-              rng_to_unit_float(fl_reverse_bits(fl_owen_reversed(r.y, h.y))),
-              rng_to_unit_float(fl_reverse_bits(fl_owen_reversed(r.z, h.z))),
-              rng_to_unit_float(fl_reverse_bits(fl_owen_reversed(r.w, h.w))));
+  return uvec4(
+      fl_reverse_bits(fl_owen_reversed(r.x, h.x)), fl_reverse_bits(fl_owen_reversed(r.y, h.y)),
+      fl_reverse_bits(fl_owen_reversed(r.z, h.z)), fl_reverse_bits(fl_owen_reversed(r.w, h.w)));
+}
+
+/* Four uniforms of one group: sobol_words4's, the probe groups' those of
+ * the first BSDF group flipped by sampler_probe_flip. */
+FL_FN vec4 sobol_uniform4(uint pixel, uint index, uint group, uint seed_lo, uint seed_hi,
+                          uint mask) {
+  bool probe = group >= FL_SAMPLER_GROUP_PROBE;
+  uvec4 w =
+      sobol_words4(pixel, index, probe ? FL_SAMPLER_GROUP_BSDF : group, seed_lo, seed_hi, mask);
+  if (probe) w = w ^ sampler_probe_flip(group - FL_SAMPLER_GROUP_PROBE);
+  return vec4(rng_to_unit_float(w.x), rng_to_unit_float(w.y), rng_to_unit_float(w.z),
+              rng_to_unit_float(w.w));
 }
 
 /* Mask of the shuffled Sobol index for a render of `total` samples:
@@ -330,8 +394,10 @@ static_assert(FL_SAMPLER_MAX_SAMPLES <= (1u << FL_SOBOL_BITS),
 static_assert(FL_SOBOL_COLUMNS == (FL_SOBOL_DIMS - 1u) * FL_SOBOL_BITS,
               "the table holds every column of dimensions 1 .. FL_SOBOL_DIMS - 1");
 static_assert(FL_SOBOL_DIMS % 4u == 0u, "sobol_points reads the table four dimensions at a time");
-static_assert(FL_SAMPLER_GROUP_LIGHT + 1u == FL_SAMPLER_PRIMARY_GROUPS,
-              "the primary groups are the camera and the first vertex's two groups");
+static_assert(FL_SAMPLER_GROUP_LIGHT + FL_SAMPLER_GROUPS_PER_BOUNCE + 1u ==
+                  FL_SAMPLER_PRIMARY_GROUPS,
+              "the primary groups are the camera and the first two vertices' groups");
+static_assert(FL_SAMPLER_MAX_PROBES <= 7u, "sampler_probe_flip numbers the probes in three bits");
 #endif
 
 #endif /* FASTLERP_SAMPLER_H */
