@@ -4,7 +4,7 @@
               [--max-bounces N] [--seed N] [--threads N] [--frame N] [--resolution WxH]
     fast_lerp export SCENE.blend -o SCENE.npz
     fast_lerp compare SCENE.blend --out DIR [--samples 16,32,64,128] [--reference-samples N]
-              [--cycles-seeds N] [--no-kernel-ggx] [--resolution WxH] [--max-bounces N]
+              [--cycles-seeds N] [--series-seeds N] [--no-kernel-ggx] [--resolution WxH] [--max-bounces N]
               [--mode paper|nee] [--threads N]
     fast_lerp check SCENE.blend --reference REF.exr [--update] [--samples N] [--seed N]
               [--alpha A] [--difference DIFF.exr]
@@ -30,6 +30,7 @@ from fastlerp_kernel import MAX_SAMPLES
 from fastlerp_kernel.scene import MAX_PIXELS, MAX_RESOLUTION
 
 from . import export, properties, session
+from .compare.run import MAX_SERIES_SEEDS
 from .farm import command as farm
 
 FORMATS = {
@@ -230,6 +231,9 @@ def build_parser() -> argparse.ArgumentParser:
                          help="samples of the converged references (default 16x the largest)")  # fmt: skip
     compare.add_argument("--cycles-seeds", type=_integer(2, MAX_SAMPLES), default=4,
                          help="each reference is this many renders of independent seeds")  # fmt: skip
+    compare.add_argument("--series-seeds", type=_integer(1, MAX_SERIES_SEEDS), default=1,
+                         help="each trade-curve point is this many renders of independent seeds "
+                              "(its noise their mean squared error, its time their mean)")  # fmt: skip
     compare.add_argument("--no-kernel-ggx", action="store_true",
                          help="skip the kernel's GGX material (the sampler-only comparison)")  # fmt: skip
     _kernel_settings(compare, "max_bounces", "threads")
@@ -340,6 +344,7 @@ def command_compare(args) -> int:
         reference_samples=args.reference_samples,
         cycles_seeds=args.cycles_seeds,
         kernel_ggx=not args.no_kernel_ggx,
+        series_seeds=args.series_seeds,
     )
     from .compare.kernel import Cancelled
 

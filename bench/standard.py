@@ -8,7 +8,7 @@ bench/results/trade_curves.png (with --mode paper: out/standard_paper/,
 standard_paper.json, trade_curves_paper.png). Prints the README's results table.
 
     HOME=$(mktemp -d) .venv/bin/python -m bench.standard [--size 96] [--mode nee|paper]
-                      [--samples 16,32,64,128,256] [--reference-samples 4096]
+                      [--samples 16,32,64,128,256] [--reference-samples 4096] [--series-seeds 3]
 """
 
 from __future__ import annotations
@@ -38,8 +38,9 @@ def run_material(name: str, args, log) -> dict:
     scene.fast_lerp.mode = args.mode.upper()
     out = os.path.join(ROOT, "out", f"standard{args.suffix}", name.replace(" ", "_"))
     options = CompareOptions(
-        samples=args.samples, reference_samples=args.reference_samples, cycles_seeds=4
-    )
+        samples=args.samples, reference_samples=args.reference_samples, cycles_seeds=4,
+        series_seeds=args.series_seeds,
+    )  # fmt: skip
     report = run_to_end(
         compare(scene, out, options),
         lambda fraction, message: log(f"{name}: [{fraction:5.1%}] {message}"),
@@ -103,6 +104,9 @@ def main(argv=None) -> int:
     parser.add_argument("--size", type=int, default=96)
     parser.add_argument("--samples", type=parse_samples, default=(16, 32, 64, 128, 256))
     parser.add_argument("--reference-samples", type=int, default=4096)
+    parser.add_argument("--series-seeds", type=int, default=3,
+                        help="renders of independent seeds per trade-curve point (one render's "
+                             "noise over a highlight is itself a noisy figure)")  # fmt: skip
     parser.add_argument("--materials", help="comma-separated subset of the nine")
     parser.add_argument("--mode", choices=("nee", "paper"), default="nee",
                         help="Fast Lerp light transport (paper: BSDF sampling only, the paper's)")  # fmt: skip
@@ -131,6 +135,7 @@ def main(argv=None) -> int:
         "resolution": first["resolution"],
         "samples": first["samples"],
         "reference_samples": first["reference_samples"],
+        "series_seeds": first.get("series_seeds", 1),
         "max_bounces": first["max_bounces"],
         "mode": first["mode"],
         "minutes": (time.perf_counter() - start) / 60,
@@ -148,7 +153,8 @@ def main(argv=None) -> int:
     print(table(results))
     print(f"\n{summary['minutes']:.1f} min; {first['machine']}; Blender {first['blender']}; "
           f"{first['resolution'][0]}x{first['resolution'][1]}, series {first['samples']}, "
-          f"references {first['reference_samples']} samples")  # fmt: skip
+          f"{first.get('series_seeds', 1)} seeds a point, references {first['reference_samples']} "
+          f"samples")  # fmt: skip
     return 0
 
 

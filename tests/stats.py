@@ -781,10 +781,14 @@ def relative_error(a, b, weight=None) -> float:
 
 def relative_rmse(a, reference, weight=None, reference_variance=None) -> float:
     """sqrt((sum w (A - R)^2 - sum w var_R) / sum w R^2): the noise of A against an independent
-    reference R, the reference's own noise (variance of its mean per pixel) taken off."""
-    a, r = np.asarray(a, np.float64), np.asarray(reference, np.float64)
+    reference R, the reference's own noise (variance of its mean per pixel) taken off; a list of
+    independent renders A_k gives the mean of their squared errors."""
+    renders = a if isinstance(a, (list, tuple)) else [a]
+    r = np.asarray(reference, np.float64)
     w = np.ones(r.shape[:2]) if weight is None else np.asarray(weight, np.float64)
-    squared = (w[..., None] * (a - r) ** 2).sum()
+    squared = np.mean(
+        [(w[..., None] * (np.asarray(x, np.float64) - r) ** 2).sum() for x in renders]
+    )
     if reference_variance is not None:
         squared -= (w[..., None] * np.asarray(reference_variance, np.float64)).sum()
     return float(np.sqrt(max(squared, 0.0) / (w[..., None] * r**2).sum()))

@@ -47,20 +47,27 @@ def noise_floor(var_a, var_b, b, weight=None) -> float:
 
 
 def relative_rmse(a, reference, weight=None, reference_variance=None) -> float:
-    """Relative RMSE sqrt(sum (A - R)^2 / sum R^2) of an image against its reference.
+    """Relative RMSE sqrt(sum (A - R)^2 / sum R^2) of an image against its reference; ``a`` a
+    list of independent renders of the image gives their mean squared error.
 
     With the per-pixel variance of the reference's mean, its expected share
     sum var_R is taken off the squared error first (the image and its reference
     are independent renders), leaving the image's own noise (0 at the least).
     """
-    a, reference = np.asarray(a, np.float64), np.asarray(reference, np.float64)
-    if a.shape != reference.shape:
-        raise ValueError(f"images differ in shape: {a.shape} and {reference.shape}")
+    renders = list(a) if isinstance(a, (list, tuple)) else [a]
+    if not renders:
+        raise ValueError("relative_rmse needs at least one image")
+    reference = np.asarray(reference, np.float64)
     w = _weights(reference, weight)
     denominator = float(np.sum(w * reference**2))
+    squared = 0.0
+    for image in renders:
+        image = np.asarray(image, np.float64)
+        if image.shape != reference.shape:
+            raise ValueError(f"images differ in shape: {image.shape} and {reference.shape}")
+        squared += float(np.sum(w * (image - reference) ** 2)) / len(renders)
     if denominator <= 0.0:
         return math.nan
-    squared = float(np.sum(w * (a - reference) ** 2))
     if reference_variance is not None:
         squared -= float(np.sum(w * np.asarray(reference_variance, np.float64)))
     return math.sqrt(max(squared, 0.0) / denominator)

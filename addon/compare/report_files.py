@@ -72,7 +72,7 @@ def save_images(out_dir: str, report: dict, images: dict, masks: np.ndarray, ser
     """Write the images; returns the file names (relative to out_dir) the report lists."""
     folder = os.path.join(out_dir, "images")
     os.makedirs(folder, exist_ok=True)
-    files: dict = {"references": {}, "variances": {}, "series": {}, "masks": {}}
+    files: dict = {"references": {}, "variances": {}, "series": {}, "series_seeds": {}, "masks": {}}
     for engine, data in images.items():
         name = f"images/{engine}_reference.exr"
         _write(os.path.join(out_dir, name), data["reference"])
@@ -82,10 +82,17 @@ def save_images(out_dir: str, report: dict, images: dict, masks: np.ndarray, ser
         files["variances"][engine] = name
         if series:
             files["series"][engine] = {}
+            files["series_seeds"][engine] = {}
             for n, image in sorted(data["series"].items()):
                 name = f"images/{engine}_{n}.exr"
                 _write(os.path.join(out_dir, name), image)
                 files["series"][engine][str(n)] = name
+                # every seed's render of the point (the first is the one above)
+                names = [name]
+                for k, (extra, _) in enumerate(data.get("runs", {}).get(n, [])[1:], start=2):
+                    names.append(f"images/{engine}_{n}_seed{k}.exr")
+                    _write(os.path.join(out_dir, names[-1]), extra)
+                files["series_seeds"][engine][str(n)] = names
     for material in report["materials"]:
         name = f"images/mask_{material['index']}.exr"
         _write(os.path.join(out_dir, name), masks[..., material["index"]])
@@ -322,7 +329,8 @@ def write_html(path: str, report: dict, plot_note: str | None) -> None:
 <h1>FAST_LERP against Cycles</h1>
 <p>{html.escape(report['scene'])}: {width} x {height} pixels, Max Bounces {report['max_bounces']},
 Fast Lerp mode {html.escape(report['mode'])}; series at {report['samples']} samples, references at
-{report['reference_samples']} samples (Cycles: {report['cycles_reference_seeds']} seeds).
+{report['reference_samples']} samples (Cycles: {report['cycles_reference_seeds']} seeds); each
+series point over {report.get('series_seeds', 1)} seed(s).
 Blender {html.escape(report['blender'])} on {html.escape(report['machine'])}.</p>
 <h2>Renders</h2>
 <div class="controls">

@@ -7,7 +7,9 @@ dict, also written to ``out_dir/report.json`` with ``report.html`` beside it).
 
 What is rendered, at the scene's Fast Lerp settings (Max Bounces, mode, threads):
 
-- FAST_LERP at each sample count of ``options.samples`` and at a converged
+- FAST_LERP at each sample count of ``options.samples`` (as ``options.series_seeds``
+  renders of independent seeds: each point's noise is their mean squared error, its
+  time their mean time) and at a converged
   reference (``options.reference_samples``) as ``options.cycles_seeds`` renders of
   independent seeds, whose spread gives its per-pixel variance (the kernel's Sobol
   samples of one pixel are not independent: their own variance / count is only a
@@ -44,6 +46,8 @@ ENGINES = ("fast_lerp", "cycles", "kernel_ggx")
 ENGINE_LABELS = {"fast_lerp": "FAST_LERP", "cycles": "Cycles", "kernel_ggx": "kernel GGX"}
 SERIES_SEED = 1
 REFERENCE_SEED = 1000
+# Series seeds run from SERIES_SEED up, below the references' REFERENCE_SEED.
+MAX_SERIES_SEEDS = REFERENCE_SEED - SERIES_SEED
 
 
 @dataclass
@@ -56,6 +60,7 @@ class CompareOptions:
     kernel_ggx: bool = True
     save_images: bool = True
     extra: dict = field(default_factory=dict)  # recorded in the report as given
+    series_seeds: int = 1  # renders of independent seeds per series point
 
     def checked(self) -> CompareOptions:
         """A copy with the sample counts sorted; ValueError names a bad option."""
@@ -80,9 +85,13 @@ class CompareOptions:
             )
         if not 2 <= int(self.cycles_seeds) <= reference:
             raise ValueError(f"cycles seeds must lie in [2, {reference}], got {self.cycles_seeds}")
+        if not 1 <= int(self.series_seeds) <= MAX_SERIES_SEEDS:
+            raise ValueError(
+                f"series seeds must lie in [1, {MAX_SERIES_SEEDS}], got {self.series_seeds}"
+            )
         return CompareOptions(
             samples, reference, int(self.cycles_seeds), bool(self.kernel_ggx),
-            bool(self.save_images), dict(self.extra),
+            bool(self.save_images), dict(self.extra), int(self.series_seeds),
         )  # fmt: skip
 
 
@@ -136,7 +145,7 @@ def _machine() -> str:
 
 
 def _series_cost(options: CompareOptions) -> float:
-    return float(sum(options.samples) + options.reference_samples)
+    return float(options.series_seeds * sum(options.samples) + options.reference_samples)
 
 
 def compare(scene, out_dir: str, options: CompareOptions, should_cancel=None):
@@ -168,18 +177,25 @@ def compare(scene, out_dir: str, options: CompareOptions, should_cancel=None):
     masks = _as_saved(_crop(kernel.coverage(kernel_scene, threads=threads), film))
     yield step(1.0, "material masks")
 
-    images: dict[str, dict] = {e: {"series": {}, "seconds": {}} for e in engines}
+    # series[n]: the first seed's image (the report shows it); runs[n]: every seed's image and
+    # seconds, which the noise and the times of the trade curve average.
+    images: dict[str, dict] = {e: {"series": {}, "seconds": {}, "runs": {}} for e in engines}
+
+    def record(engine: str, n: int, image: np.ndarray, seconds: float):
+        runs = images[engine]["runs"].setdefault(n, [])
+        runs.append((image, seconds))
+        images[engine]["series"][n] = runs[0][0]
+        images[engine]["seconds"][n] = float(np.mean([t for _, t in runs]))
 
     def variant(engine: str, exported_scene):
         return exported_scene if engine == "fast_lerp" else kernel.with_ggx(exported_scene)
 
-    def kernel_series(engine: str, n: int):
+    def kernel_series(engine: str, n: int, seed: int):
         start = time.perf_counter()
         scene_n = variant(engine, kernel.exported_scene(depsgraph).scene)
         export_seconds = time.perf_counter() - start
-        image, _, seconds = kernel.render(scene_n, n, SERIES_SEED, bounces, mode, threads, cancel)
-        images[engine]["series"][n] = _as_saved(_crop(image, film))
-        images[engine]["seconds"][n] = export_seconds + seconds
+        image, _, seconds = kernel.render(scene_n, n, seed, bounces, mode, threads, cancel)
+        record(engine, n, _as_saved(_crop(image, film)), export_seconds + seconds)
         return step(n, f"{ENGINE_LABELS[engine]} {n} samples: {export_seconds + seconds:.2f} s")
 
     def kernel_reference(engine: str):
@@ -197,11 +213,10 @@ def compare(scene, out_dir: str, options: CompareOptions, should_cancel=None):
         images[engine]["reference"] = _as_saved(stack.mean(axis=0))
         images[engine]["variance"] = _as_saved(stack.var(axis=0, ddof=1) / len(stack))
 
-    def cycles_series(n: int):
+    def cycles_series(n: int, seed: int):
         with cycles.unbiased_settings(scene, bounces):
-            image, seconds = cycles.render(scene, n, SERIES_SEED)
-        images["cycles"]["series"][n] = _as_saved(image[..., :3])
-        images["cycles"]["seconds"][n] = seconds
+            image, seconds = cycles.render(scene, n, seed)
+        record("cycles", n, _as_saved(image[..., :3]), seconds)
         return step(n, f"Cycles {n} samples: {seconds:.2f} s")
 
     def cycles_reference():
@@ -237,10 +252,11 @@ def compare(scene, out_dir: str, options: CompareOptions, should_cancel=None):
     with cycles.unbiased_settings(scene, bounces):
         cycles.render(scene, 1, SERIES_SEED)
     for n in options.samples:
-        yield kernel_series("fast_lerp", n)
-        yield cycles_series(n)
-        if options.kernel_ggx:
-            yield kernel_series("kernel_ggx", n)
+        for seed in range(SERIES_SEED, SERIES_SEED + options.series_seeds):
+            yield kernel_series("fast_lerp", n, seed)
+            yield cycles_series(n, seed)
+            if options.kernel_ggx:
+                yield kernel_series("kernel_ggx", n, seed)
     yield denoised_series()
     yield from kernel_reference("fast_lerp")
     yield from cycles_reference()
@@ -271,18 +287,20 @@ def run_to_end(steps, on_progress) -> dict:
 
 def engine_series(images: dict, engine: str, weight) -> dict:
     """Sample counts, seconds and relative RMSE against the engine's own reference (less the
-    reference's own noise; ``relative_rmse_raw`` keeps it)."""
+    reference's own noise; ``relative_rmse_raw`` keeps it), each point over its seeds' renders."""
     data = images[engine]
     samples = sorted(data["series"])
     ref, ref_var = data["reference"], data["variance"]
+    runs = {n: data.get("runs", {}).get(n) or [(data["series"][n], 0.0)] for n in samples}
     return {
         "samples": samples,
+        "seeds": [len(runs[n]) for n in samples],
         "seconds": [float(data["seconds"][n]) for n in samples],
         "relative_rmse": [
-            metrics.relative_rmse(data["series"][n], ref, weight, ref_var) for n in samples
+            metrics.relative_rmse([a for a, _ in runs[n]], ref, weight, ref_var) for n in samples
         ],
         "relative_rmse_raw": [
-            metrics.relative_rmse(data["series"][n], ref, weight) for n in samples
+            metrics.relative_rmse([a for a, _ in runs[n]], ref, weight) for n in samples
         ],
     }
 
@@ -366,6 +384,7 @@ def build_report(scene, exported, options, images, masks) -> dict:
         "samples": list(options.samples),
         "reference_samples": options.reference_samples,
         "cycles_reference_seeds": options.cycles_seeds,
+        "series_seeds": options.series_seeds,
         "engines": {e: ENGINE_LABELS[e] for e in engines},
         "warnings": list(exported.warnings),
         "options": options.extra,
@@ -379,7 +398,8 @@ def build_report(scene, exported, options, images, masks) -> dict:
             "noise alone: sqrt(2/pi) sum sigma / sum|Cycles|",
             "relative_rmse": "sqrt((sum (image - own reference)^2 - sum var(reference)) / "
             "sum reference^2): the image's noise, the reference's own noise taken off",
-            "seconds": "wall time from scene to image, measured in this run",
+            "seconds": "wall time from scene to image, measured in this run (the mean over the "
+            "series seeds)",
             "equal_spp_speedup": "Cycles seconds / FAST_LERP seconds at the largest sample count",
             "equal_noise_speedup": "Cycles seconds to reach FAST_LERP's relative RMSE at the "
             "largest sample count (log-log interpolation on its trade curve) / FAST_LERP seconds",

@@ -72,11 +72,13 @@ def test_compare_command_writes_a_report_its_images_reproduce(fresh, tmp_path):
     bpy.ops.wm.save_as_mainfile(filepath=str(blend))
     out = tmp_path / "report"
     run = fast_lerp_cli("compare", str(blend), "--out", str(out), "--samples", "4,8,16",
-                        "--reference-samples", "128", "--cycles-seeds", "2")  # fmt: skip
+                        "--reference-samples", "128", "--cycles-seeds", "2",
+                        "--series-seeds", "2")  # fmt: skip
     assert run.returncode == 0, run.stderr[-3000:]
     assert "[100.0%]" in run.stdout and "relative error" in run.stdout
     report = json.loads((out / "report.json").read_text())
     assert report["resolution"] == [20, 16] and report["samples"] == [4, 8, 16]
+    assert report["series_seeds"] == 2
     materials = {m["name"]: m for m in report["materials"]}
     assert set(materials) == {"satin", "floor"}
     assert materials["satin"]["s"] == pytest.approx(0.6) and materials["floor"]["s"] == 0.0
@@ -110,10 +112,14 @@ def test_compare_command_writes_a_report_its_images_reproduce(fresh, tmp_path):
             assert series["samples"] == [4, 8, 16] and all(t > 0 for t in series["seconds"])
             ref = image(files["references"][engine])
             var = image(files["variances"][engine])
+            assert series["seeds"] == [2, 2, 2]
             for n, noise in zip(series["samples"], series["relative_rmse"], strict=True):
-                rendered = image(files["series"][engine][str(n)])
+                names = files["series_seeds"][engine][str(n)]
+                assert len(names) == 2 and names[0] == files["series"][engine][str(n)]
+                seeds = [image(name) for name in names]
+                assert not np.array_equal(seeds[0], seeds[1])
                 assert noise == pytest.approx(
-                    stats.relative_rmse(rendered, ref, weight, var), rel=1e-6, abs=1e-9
+                    stats.relative_rmse(seeds, ref, weight, var), rel=1e-6, abs=1e-9
                 )
         fl, cy = region["engines"]["fast_lerp"], region["engines"]["cycles"]
         assert region["equal_spp_speedup"] == pytest.approx(cy["seconds"][-1] / fl["seconds"][-1])
