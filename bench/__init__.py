@@ -13,3 +13,13 @@ def elapsed_log(start: float):
         print(f"[{time.perf_counter() - start:7.1f} s] {message}", flush=True)
 
     return log
+
+
+def material_subset(parser, text, known) -> list[str]:
+    """The names of a comma-separated ``--materials`` value, each one of ``known``; an unknown
+    name ends the program through ``parser.error`` with the known names."""
+    names = [n.strip() for n in text.split(",")]
+    unknown = [n for n in names if n not in known]
+    if unknown:
+        parser.error(f"unknown materials {unknown}; known: {', '.join(known)}")
+    return names

@@ -43,7 +43,7 @@ import addon
 from addon.compare import kernel, metrics
 from addon.compare.report_files import nan_to_none
 from addon.compare.run import _machine, parse_samples
-from bench import elapsed_log
+from bench import elapsed_log, material_subset
 from bench.scenes import standard_scene
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -245,10 +245,7 @@ def main(argv=None) -> int:
         args.size, args.samples, args.reference_samples = 24, (4, 16), 128
         args.fit_options = {"size": 16, "samples": 16, "reference_samples": 64}
     if args.materials:
-        names = [n.strip() for n in args.materials.split(",")]
-        unknown = [n for n in names if n not in MATERIALS]
-        if unknown:
-            parser.error(f"unknown materials {unknown}; known: {', '.join(MATERIALS)}")
+        names = material_subset(parser, args.materials, MATERIALS)
     check_kernel()
     start = time.perf_counter()
 

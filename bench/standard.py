@@ -21,7 +21,7 @@ import time
 
 import addon
 from addon.compare.run import CompareOptions, compare, parse_samples, run_to_end
-from bench import elapsed_log
+from bench import elapsed_log, material_subset
 from bench.scenes import standard_scene
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -114,12 +114,7 @@ def main(argv=None) -> int:
     args.suffix = "" if args.mode == "nee" else f"_{args.mode}"
     names = list(standard_scene.MATERIALS)
     if args.materials:
-        names = [n.strip() for n in args.materials.split(",")]
-        unknown = [n for n in names if n not in standard_scene.MATERIALS]
-        if unknown:
-            parser.error(
-                f"unknown materials {unknown}; known: {', '.join(standard_scene.MATERIALS)}"
-            )
+        names = material_subset(parser, args.materials, standard_scene.MATERIALS)
     start = time.perf_counter()
 
     log = elapsed_log(start)
