@@ -8,7 +8,7 @@ bench/results/trade_curves.png (with --mode paper: out/standard_paper/,
 standard_paper.json, trade_curves_paper.png). Prints the README's results table.
 
     HOME=$(mktemp -d) .venv/bin/python -m bench.standard [--size 96] [--mode nee|paper]
-                      [--samples 16,32,64,128,256] [--reference-samples 4096] [--series-seeds 3]
+                      [--samples 16,32,64,128,256] [--reference-samples 4096] [--series-seeds 4]
 """
 
 from __future__ import annotations
@@ -104,7 +104,7 @@ def main(argv=None) -> int:
     parser.add_argument("--size", type=int, default=96)
     parser.add_argument("--samples", type=parse_samples, default=(16, 32, 64, 128, 256))
     parser.add_argument("--reference-samples", type=int, default=4096)
-    parser.add_argument("--series-seeds", type=int, default=3,
+    parser.add_argument("--series-seeds", type=int, default=4,
                         help="renders of independent seeds per trade-curve point (one render's "
                              "noise over a highlight is itself a noisy figure)")  # fmt: skip
     parser.add_argument("--materials", help="comma-separated subset of the nine")
