@@ -20,9 +20,11 @@ PY := $(VENV)/bin/python
 STAMPS := build/stamps
 WHEELS := build/wheels
 
-# What the kernel needs now and with the Vulkan backend; Chromium for the report's browser test.
+# What the kernel needs now and with the Vulkan backend; Chromium for the report's browser test;
+# the OpenGL that bpy links and EEVEE draws with headless (glvnd's EGL, Mesa's EGL and llvmpipe).
 APT_PACKAGES := build-essential cmake ninja-build python3-venv python3-dev \
-	libvulkan-dev mesa-vulkan-drivers glslc chromium
+	libvulkan-dev mesa-vulkan-drivers glslc chromium \
+	libgl1 libegl1 libegl-mesa0 libgl1-mesa-dri
 
 KERNEL_SOURCES := $(shell find cpp_kernel -type f -not -path '*/__pycache__/*' 2>/dev/null)
 CPP_FILES := $(shell find cpp_kernel -type f \( -name '*.h' -o -name '*.cpp' -o -name '*.comp' -o -name '*.glsl' \) 2>/dev/null)

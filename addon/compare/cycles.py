@@ -50,12 +50,17 @@ RENDER_FIXED = {
     "film_transparent": False,
 }
 
+# What render_result_array sets to write its EXR.
+IMAGE_SETTINGS = ("file_format", "color_depth", "color_mode")
 
-def _save(owner, names) -> dict:
+
+def save_settings(owner, names) -> dict:
+    """The current values of ``owner``'s properties ``names`` (those it has)."""
     return {name: getattr(owner, name) for name in names if hasattr(owner, name)}
 
 
-def _restore(owner, saved: dict) -> None:
+def restore_settings(owner, saved: dict) -> None:
+    """Set back what ``save_settings`` returned, skipping what can no longer be set."""
     for name, value in saved.items():
         with contextlib.suppress(AttributeError, TypeError):
             setattr(owner, name, value)
@@ -67,10 +72,10 @@ def unbiased_settings(scene, bounces: int):
     cycles = scene.cycles
     layers = list(scene.view_layers)
     saved_engine = scene.render.engine
-    saved_cycles = _save(cycles, (*FIXED, *BOUNCE_LIMITS, "samples", "seed"))
-    saved_render = _save(scene.render, (*RENDER_FIXED, "use_crop_to_border"))
-    saved_layers = [_save(layer.cycles, ("use_denoising",)) for layer in layers]
-    saved_image = _save(scene.render.image_settings, ("file_format", "color_depth", "color_mode"))
+    saved_cycles = save_settings(cycles, (*FIXED, *BOUNCE_LIMITS, "samples", "seed"))
+    saved_render = save_settings(scene.render, (*RENDER_FIXED, "use_crop_to_border"))
+    saved_layers = [save_settings(layer.cycles, ("use_denoising",)) for layer in layers]
+    saved_image = save_settings(scene.render.image_settings, IMAGE_SETTINGS)
     try:
         scene.render.engine = "CYCLES"
         for name, value in FIXED.items():
@@ -86,11 +91,11 @@ def unbiased_settings(scene, bounces: int):
         yield
     finally:
         scene.render.engine = saved_engine
-        _restore(cycles, saved_cycles)
-        _restore(scene.render, saved_render)
+        restore_settings(cycles, saved_cycles)
+        restore_settings(scene.render, saved_render)
         for layer, saved in zip(layers, saved_layers, strict=True):
-            _restore(layer.cycles, saved)
-        _restore(scene.render.image_settings, saved_image)
+            restore_settings(layer.cycles, saved)
+        restore_settings(scene.render.image_settings, saved_image)
 
 
 def render_result_array(scene) -> np.ndarray:
