@@ -7,8 +7,12 @@ small point light (radius 0.25 m) beside a rectangle light. For each Fast Lerp m
 the paper's relative error sum|FAST_LERP - Cycles| / sum|Cycles| over the pixels it
 covers, with the noise floor of the two renders (bench/calibrate.measure).
 
+--eevee-samples N adds EEVEE rendering the calibrated proxy (addon/compare/eevee.py) at N
+anti-aliasing samples: its error against FAST_LERP (noise floor FAST_LERP's alone, an EEVEE
+render repeats exactly) and against Cycles' render of the same proxy, EEVEE's own share.
+
     HOME=$(mktemp -d) .venv/bin/python -m bench.proxy_accuracy [--size 32] [--samples 2048]
-        [--cycles-samples 1024] [--write]
+        [--cycles-samples 1024] [--eevee-samples 16] [--only standard] [--write]
 
 --write stores bench/results/proxy_accuracy.json.
 """
@@ -27,7 +31,7 @@ import numpy as np
 
 import addon
 from addon import calibration
-from addon.compare import cycles, kernel
+from addon.compare import cycles, eevee, kernel, metrics
 from bench import calibrate, elapsed_log, single_lobe
 from bench.scenes import bpy_scene, standard_scene
 
@@ -68,6 +72,11 @@ def measure_scene(label: str, scene, args, log) -> list[dict]:
     fast_lerp, variance, _ = kernel.render(exported, args.samples, seed=11,
                                            max_bounces=BOUNCES, mode="nee")  # fmt: skip
     calibrated = cycles_pair(scene, args.cycles_samples)
+    if args.eevee_samples:
+        with eevee.reference_settings(scene):
+            rasterised, seconds = eevee.render(scene, args.eevee_samples)
+        rasterised = rasterised[..., :3].astype(np.float64)
+        log(f"{label}: EEVEE {args.eevee_samples} samples in {seconds:.1f} s")
     for mat in bpy.data.materials:
         if mat.node_tree and any(n.bl_idname == "ShaderNodeFastLerp" for n in mat.node_tree.nodes):
             single_lobe.use_in_material(mat)
@@ -80,10 +89,20 @@ def measure_scene(label: str, scene, args, log) -> list[dict]:
         mask = masks[..., index]
         new, floor = calibrate.measure(fast_lerp, variance, *calibrated, mask)
         old, old_floor = calibrate.measure(fast_lerp, variance, *single, mask)
-        rows.append({"scene": label, "material": material["name"], "s": s, "single_lobe": old,
-                     "calibrated": new, "noise_floor": floor, "pixels": float(mask.sum())})  # fmt: skip
+        row = {"scene": label, "material": material["name"], "s": s, "single_lobe": old,
+               "calibrated": new, "noise_floor": floor, "pixels": float(mask.sum())}  # fmt: skip
         log(f"{label} / {material['name']} (s = {s:g}): single lobe {old:.2%}, calibrated "
             f"{new:.2%}, noise floor {floor:.2%}")  # fmt: skip
+        if args.eevee_samples:
+            row["eevee"], row["eevee_noise_floor"] = calibrate.measure(
+                fast_lerp, variance, rasterised, rasterised, mask
+            )
+            row["eevee_vs_cycles"] = metrics.relative_error(
+                rasterised, 0.5 * (calibrated[0] + calibrated[1]), mask
+            )
+            log(f"{label} / {material['name']}: EEVEE {row['eevee']:.2%} (noise floor "
+                f"{row['eevee_noise_floor']:.2%}), EEVEE vs Cycles {row['eevee_vs_cycles']:.2%}")  # fmt: skip
+        rows.append(row)
     return rows
 
 
@@ -92,6 +111,8 @@ def main(argv=None) -> int:
     parser.add_argument("--size", type=int, default=32, help="image height in pixels")
     parser.add_argument("--samples", type=int, default=2048, help="FAST_LERP samples per pixel")
     parser.add_argument("--cycles-samples", type=int, default=1024, help="Cycles samples")
+    parser.add_argument("--eevee-samples", type=int, default=0,
+                        help="also EEVEE at this many samples (0: none)")  # fmt: skip
     parser.add_argument("--only", choices=("standard", "unseen"), help="one of the two sets")
     parser.add_argument("--write", action="store_true", help="store bench/results/...json")
     args = parser.parse_args(argv)
@@ -108,16 +129,23 @@ def main(argv=None) -> int:
                 rows += measure_scene("standard", scene, args, log)
     if args.only != "standard":
         rows += measure_scene("unseen small point light", unseen_scene(args.size), args, log)
-    print(f"\n{'scene':>26} {'material':>16} {'s':>5} {'single':>7} {'calib.':>7} {'floor':>7}")
+    eevee_header = f" {'EEVEE':>7} {'floor':>7} {'EE-Cyc':>7}" if args.eevee_samples else ""
+    print(f"\n{'scene':>26} {'material':>16} {'s':>5} {'single':>7} {'calib.':>7} {'floor':>7}"
+          + eevee_header)  # fmt: skip
     for r in rows:
+        eevee_columns = (
+            f" {r['eevee']:7.2%} {r['eevee_noise_floor']:7.2%} {r['eevee_vs_cycles']:7.2%}"
+            if args.eevee_samples else ""
+        )  # fmt: skip
         print(f"{r['scene']:>26} {r['material']:>16} {r['s']:5.2f} {r['single_lobe']:7.2%} "
-              f"{r['calibrated']:7.2%} {r['noise_floor']:7.2%}")  # fmt: skip
+              f"{r['calibrated']:7.2%} {r['noise_floor']:7.2%}{eevee_columns}")  # fmt: skip
     elapsed = time.perf_counter() - start
     machine = f"{platform.machine()}, {os.cpu_count()} cores"
     print(f"\n{elapsed / 60:.1f} min on {machine}, Blender {bpy.app.version_string}")
     if args.write:
         result = {"size": args.size, "fast_lerp_samples": args.samples,
-                  "cycles_samples": args.cycles_samples, "bounces": BOUNCES,
+                  "cycles_samples": args.cycles_samples, "eevee_samples": args.eevee_samples,
+                  "bounces": BOUNCES,
                   "table": calibration.VERSION, "machine": machine, "minutes": elapsed / 60,
                   "rows": rows}  # fmt: skip
         if args.only and os.path.exists(RESULTS_PATH):
