@@ -63,6 +63,7 @@ struct vec3 {
   vec3() = default;
   explicit vec3(float a) : x(a), y(a), z(a) {}
   vec3(float a, float b, float c) : x(a), y(b), z(c) {}
+  float operator[](int k) const { return (&x)[k]; } /* GLSL's v[k] (as GLM) */
 };
 
 struct vec4 {
@@ -71,6 +72,7 @@ struct vec4 {
   explicit vec4(float a) : x(a), y(a), z(a), w(a) {}
   vec4(float a, float b, float c, float d) : x(a), y(b), z(c), w(d) {}
   vec4(vec3 v, float d) : x(v.x), y(v.y), z(v.z), w(d) {}
+  float operator[](int k) const { return (&x)[k]; }
 };
 
 struct uvec4 {

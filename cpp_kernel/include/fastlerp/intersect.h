@@ -6,6 +6,10 @@
 #include "common.h"
 #include "layout.h"
 
+#if defined(__cplusplus) && defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #define FL_NO_HIT 0xffffffffu
 
 FL_NAMESPACE_BEGIN
@@ -18,23 +22,22 @@ struct Hit {
 };
 
 /* A ray prepared for the watertight test (Woop, Benthin and Wald 2013,
- * "Watertight Ray/Triangle Intersection", JCGT 2(1), section 3): the shear
- * that maps the ray direction to +z, as three rows applied by dot products,
- * and the reciprocal direction for the box slabs. */
+ * "Watertight Ray/Triangle Intersection", JCGT 2(1), section 3): the axes
+ * kx, ky, kz that the shear maps to x, y, z (kz the dominant one), the shear
+ * x' = a[kx] - sx a[kz], y' = a[ky] - sy a[kz], z' = sz a[kz] of a corner a
+ * relative to org, org's permuted components, and the reciprocal direction
+ * for the box slabs. */
 struct TraceRay {
   vec3 org;
   vec3 inv_dir;
-  vec3 shear_x;
-  vec3 shear_y;
-  vec3 shear_z;
+  vec3 org_k; /* org[kx], org[ky], org[kz] */
+  int kx;
+  int ky;
+  int kz;
+  float sx;
+  float sy;
+  float sz;
 };
-
-FL_FN vec3 fl_axis(int k) {
-  return k == 0 ? vec3(1.0f, 0.0f, 0.0f)
-                : (k == 1 ? vec3(0.0f, 1.0f, 0.0f) : vec3(0.0f, 0.0f, 1.0f));
-}
-
-FL_FN float fl_component(vec3 v, int k) { return k == 0 ? v.x : (k == 1 ? v.y : v.z); }
 
 /* 1/d with zeros replaced by +-1e-20 so that slabs never produce NaN. */
 FL_FN float fl_safe_inverse(float d) {
@@ -46,20 +49,22 @@ FL_FN TraceRay trace_ray_make(vec3 org, vec3 dir) {
   int kz = ad.x > ad.y ? (ad.x > ad.z ? 0 : 2) : (ad.y > ad.z ? 1 : 2);
   int kx = kz == 2 ? 0 : kz + 1;
   int ky = kx == 2 ? 0 : kx + 1;
-  float dz = fl_component(dir, kz);
+  float dz = dir[kz];
   if (dz < 0.0f) { /* keep the winding: swap kx and ky */
     int tmp = kx;
     kx = ky;
     ky = tmp;
   }
-  float sx = fl_component(dir, kx) / dz;
-  float sy = fl_component(dir, ky) / dz;
   TraceRay r;
   r.org = org;
   r.inv_dir = vec3(fl_safe_inverse(dir.x), fl_safe_inverse(dir.y), fl_safe_inverse(dir.z));
-  r.shear_x = fl_axis(kx) - sx * fl_axis(kz);
-  r.shear_y = fl_axis(ky) - sy * fl_axis(kz);
-  r.shear_z = fl_axis(kz) * (1.0f / dz);
+  r.org_k = vec3(org[kx], org[ky], org[kz]);
+  r.kx = kx;
+  r.ky = ky;
+  r.kz = kz;
+  r.sx = dir[kx] / dz;
+  r.sy = dir[ky] / dz;
+  r.sz = 1.0f / dz;
   return r;
 }
 
@@ -68,19 +73,22 @@ FL_FN TraceRay trace_ray_make(vec3 org, vec3 dir) {
 FL_FN Hit triangle_intersect(TraceRay r, TriVerts tv, float tmin, float tmax, uint prim) {
   Hit h;
   h.prim = FL_NO_HIT;
-  vec3 a = fl_xyz(tv.v0) - r.org;
-  vec3 b = fl_xyz(tv.v1) - r.org;
-  vec3 c = fl_xyz(tv.v2) - r.org;
-  float ax = dot(r.shear_x, a), ay = dot(r.shear_y, a);
-  float bx = dot(r.shear_x, b), by = dot(r.shear_y, b);
-  float cx = dot(r.shear_x, c), cy = dot(r.shear_y, c);
+  float az = tv.v0[r.kz] - r.org_k.z;
+  float bz = tv.v1[r.kz] - r.org_k.z;
+  float cz = tv.v2[r.kz] - r.org_k.z;
+  float ax = (tv.v0[r.kx] - r.org_k.x) - r.sx * az;
+  float ay = (tv.v0[r.ky] - r.org_k.y) - r.sy * az;
+  float bx = (tv.v1[r.kx] - r.org_k.x) - r.sx * bz;
+  float by = (tv.v1[r.ky] - r.org_k.y) - r.sy * bz;
+  float cx = (tv.v2[r.kx] - r.org_k.x) - r.sx * cz;
+  float cy = (tv.v2[r.ky] - r.org_k.y) - r.sy * cz;
   float u = cx * by - cy * bx;
   float v = ax * cy - ay * cx;
   float w = bx * ay - by * ax;
   if ((u < 0.0f || v < 0.0f || w < 0.0f) && (u > 0.0f || v > 0.0f || w > 0.0f)) return h;
   float det = u + v + w;
   if (det == 0.0f) return h;
-  float t_scaled = u * dot(r.shear_z, a) + v * dot(r.shear_z, b) + w * dot(r.shear_z, c);
+  float t_scaled = u * (r.sz * az) + v * (r.sz * bz) + w * (r.sz * cz);
   if (det < 0.0f) {
     det = -det;
     t_scaled = -t_scaled;
@@ -116,6 +124,49 @@ FL_FN Hit leaf_intersect(FL_KG_DECL TraceRay r, uint first, uint count, float tm
   return best;
 }
 
+/* (entry distance into child a, into child b) of node n, as box_entry, or
+ * FL_FLT_MAX for a child that is missed or an unused slot. The SSE form
+ * makes the same float operations in the same order, two boxes at once:
+ * lanes (a_lo, a_hi, b_lo, b_hi) per axis. */
+#if defined(__cplusplus) && defined(__SSE2__)
+#define FL_BVH_NODE_REF const BvhNode &
+inline vec2 node_entries(const BvhNode &n, const TraceRay &r, float tmin, float tmax) {
+  __m128 x = _mm_loadu_ps(&n.a_lo.x);
+  __m128 y = _mm_loadu_ps(&n.a_hi.x);
+  __m128 z = _mm_loadu_ps(&n.b_lo.x);
+  __m128 w = _mm_loadu_ps(&n.b_hi.x);
+  _MM_TRANSPOSE4_PS(x, y, z, w); /* w: (a_index, a_count, b_index, b_count) */
+  __m128 tx = _mm_mul_ps(_mm_sub_ps(x, _mm_set1_ps(r.org.x)), _mm_set1_ps(r.inv_dir.x));
+  __m128 ty = _mm_mul_ps(_mm_sub_ps(y, _mm_set1_ps(r.org.y)), _mm_set1_ps(r.inv_dir.y));
+  __m128 tz = _mm_mul_ps(_mm_sub_ps(z, _mm_set1_ps(r.org.z)), _mm_set1_ps(r.inv_dir.z));
+  /* each lane's pair partner: (t1a, t0a, t1b, t0b) */
+  __m128 px = _mm_shuffle_ps(tx, tx, _MM_SHUFFLE(2, 3, 0, 1));
+  __m128 py = _mm_shuffle_ps(ty, ty, _MM_SHUFFLE(2, 3, 0, 1));
+  __m128 pz = _mm_shuffle_ps(tz, tz, _MM_SHUFFLE(2, 3, 0, 1));
+  /* _mm_min_ps(a, b) is a < b ? a : b, common.h's min; lanes 0 and 2 hold min(t0, t1) */
+  __m128 t_near = _mm_max_ps(_mm_max_ps(_mm_min_ps(tx, px), _mm_min_ps(ty, py)),
+                             _mm_max_ps(_mm_min_ps(tz, pz), _mm_set1_ps(tmin)));
+  __m128 t_far = _mm_mul_ps(_mm_min_ps(_mm_min_ps(_mm_max_ps(tx, px), _mm_max_ps(ty, py)),
+                                       _mm_min_ps(_mm_max_ps(tz, pz), _mm_set1_ps(tmax))),
+                            _mm_set1_ps(1.0000004f));
+  /* a slot is unused where its index and count are both 0 */
+  __m128i zero = _mm_cmpeq_epi32(_mm_castps_si128(w), _mm_setzero_si128());
+  __m128 unused =
+      _mm_castsi128_ps(_mm_and_si128(zero, _mm_shuffle_epi32(zero, _MM_SHUFFLE(2, 3, 0, 1))));
+  __m128 enter = _mm_andnot_ps(unused, _mm_cmple_ps(t_near, t_far));
+  __m128 e = _mm_or_ps(_mm_and_ps(enter, t_near), _mm_andnot_ps(enter, _mm_set1_ps(FL_FLT_MAX)));
+  return vec2(_mm_cvtss_f32(e), _mm_cvtss_f32(_mm_movehl_ps(e, e)));
+}
+#else
+#define FL_BVH_NODE_REF BvhNode
+FL_FN vec2 node_entries(BvhNode n, TraceRay r, float tmin, float tmax) {
+  bool a_used = n.a_count > 0u || n.a_index > 0u;
+  bool b_used = n.b_count > 0u || n.b_index > 0u;
+  return vec2(a_used ? box_entry(r, n.a_lo, n.a_hi, tmin, tmax) : FL_FLT_MAX,
+              b_used ? box_entry(r, n.b_lo, n.b_hi, tmin, tmax) : FL_FLT_MAX);
+}
+#endif
+
 /* Closest triangle hit on (tmin, tmax); with any_hit the first hit found. */
 FL_FN Hit scene_intersect(FL_KG_DECL vec3 org, vec3 dir, float tmin, float tmax, bool any_hit) {
   TraceRay r = trace_ray_make(org, dir);
@@ -128,11 +179,10 @@ FL_FN Hit scene_intersect(FL_KG_DECL vec3 org, vec3 dir, float tmin, float tmax,
   int sp = 0;
   uint node = 0u;
   while (true) {
-    BvhNode n = FL_FETCH(nodes, node);
-    bool a_used = n.a_count > 0u || n.a_index > 0u;
-    bool b_used = n.b_count > 0u || n.b_index > 0u;
-    float da = a_used ? box_entry(r, n.a_lo, n.a_hi, tmin, best.t) : FL_FLT_MAX;
-    float db = b_used ? box_entry(r, n.b_lo, n.b_hi, tmin, best.t) : FL_FLT_MAX;
+    FL_BVH_NODE_REF n = FL_FETCH(nodes, node);
+    vec2 e = node_entries(n, r, tmin, best.t);
+    float da = e.x;
+    float db = e.y;
     if (da < FL_FLT_MAX && n.a_count > 0u) {
       best = leaf_intersect(FL_KG r, n.a_index, n.a_count, tmin, best);
       da = FL_FLT_MAX;
