@@ -105,24 +105,33 @@ struct Builder {
         bin_box[b].grow(prim_box[p]);
         bin_count[b]++;
       }
+      // An empty bin leaves the sweeps' boxes, and so their areas, as they were.
       double right_area[kBins];
       size_t right_count[kBins];
       Box acc;
       size_t cnt = 0;
+      double area = 0.0;
       for (int b = kBins - 1; b > 0; --b) {
-        acc.grow(bin_box[b]);
-        cnt += bin_count[b];
-        right_area[b] = acc.area();
+        if (bin_count[b] > 0) {
+          acc.grow(bin_box[b]);
+          cnt += bin_count[b];
+          area = acc.area();
+        }
+        right_area[b] = area;
         right_count[b] = cnt;
       }
       Box left;
       size_t left_count = 0;
+      double left_area = 0.0;
       for (int b = 0; b < kBins - 1; ++b) {
-        left.grow(bin_box[b]);
-        left_count += bin_count[b];
+        if (bin_count[b] > 0) {
+          left.grow(bin_box[b]);
+          left_count += bin_count[b];
+          left_area = left.area();
+        }
         if (left_count == 0 || right_count[b + 1] == 0) continue;
         double cost =
-            left.area() * double(left_count) + right_area[b + 1] * double(right_count[b + 1]);
+            left_area * double(left_count) + right_area[b + 1] * double(right_count[b + 1]);
         if (cost < best_cost) {
           best_cost = cost;
           best_axis = axis;
