@@ -237,7 +237,8 @@ def single_lobe_terms(s: float, theta: float):
 
 
 def calibrated_terms(s: float, theta: float):
-    """The shipped proxy (addon/calibration.py) at cos(theta_o)."""
+    """The shipped proxy (addon/calibration.py) at cos(theta_o), its glossy normals unbent
+    (its BEND columns ignored: bench/lobe_fit.py measures the bent proxy)."""
     return calibration.proxy_terms(s, math.cos(math.radians(theta)))
 
 
