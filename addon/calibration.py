@@ -5,13 +5,18 @@ shading point seen at cos(theta_o) = mu = N . Incoming, as
 
     m  = clamp(DIFFUSE_MIX(s) + DIFFUSE_SLOPE(s) (1 - mu), 0, 1)
     g  = clamp(GLOSSY_2(s) + GLOSSY_2_SLOPE(s) (1 - mu), 0, 1)
-    BSDF = m Diffuse(C) + (1 - m) [(1 - g) GGX_ms(C, ROUGHNESS(s)) + g GGX_ms(C, ROUGHNESS_2(s))]
+    k1 = clamp(BEND(s) + BEND_SLOPE(s) (1 - mu), 0, 1), k2 the same of BEND_2, BEND_2_SLOPE
+    N1 = normalize(N + k1 Incoming), N2 = normalize(N + k2 Incoming)
+    BSDF = m Diffuse(C) + (1 - m) [(1 - g) GGX_ms(C, ROUGHNESS(s), N1)
+                                   + g GGX_ms(C, ROUGHNESS_2(s), N2)]
 
-(GGX_ms: the Glossy BSDF, Multiscatter GGX), every column piecewise linear in s
-between the knots of ``calibration_table``, which bench/calibrate.py fits to
-FAST_LERP renders (README, "Calibration"). The lerp lobe leans toward the normal
-at oblique incidence where a microfacet lobe leans toward the horizon, so the
-diffuse share grows with 1 - mu. Exact at s = 0 (m = 1) and s = 1 (r = 0, m = g = 0).
+(GGX_ms: the Glossy BSDF, Multiscatter GGX, with its Normal input), every column
+piecewise linear in s between the knots of ``calibration_table``, which
+bench/calibrate.py fits (README, "Calibration"). The lerp lobe leans toward the normal
+at oblique incidence where a microfacet lobe leans toward the horizon: a glossy lobe
+about a normal bent toward the viewer turns its mirror direction from the reflection of
+Incoming toward N (bench/lobe_fit.py). Exact at s = 0 (m = 1) and s = 1 (r = 0,
+m = g = 0, no bend).
 No bpy here: nodes.py builds the node tree from ``TABLE``, osl/fast_lerp.osl carries
 the same columns.
 """
@@ -31,8 +36,12 @@ COLUMNS = {
     "ROUGHNESS_2": "roughness of the second glossy lobe",
     "GLOSSY_2": "share of the glossy weight in the second lobe at normal incidence",
     "GLOSSY_2_SLOPE": "change of that share per unit of 1 - mu",
+    "BEND": "bend k of the first glossy lobe's normal, normalize(N + k Incoming), at normal incidence",
+    "BEND_SLOPE": "change of that bend per unit of 1 - mu",
+    "BEND_2": "bend of the second glossy lobe's normal at normal incidence",
+    "BEND_2_SLOPE": "change of that bend per unit of 1 - mu",
 }
-SLOPES = ("DIFFUSE_SLOPE", "GLOSSY_2_SLOPE")
+SLOPES = ("DIFFUSE_SLOPE", "GLOSSY_2_SLOPE", "BEND_SLOPE", "BEND_2_SLOPE")
 
 
 def check_table(knots, *columns, bounded=None) -> None:
@@ -96,6 +105,12 @@ class ProxyTable:
         """g(s, mu), the second glossy lobe's share of the glossy weight."""
         x = 1.0 - _unit(mu)
         return _unit(self.value("GLOSSY_2", s) + self.value("GLOSSY_2_SLOPE", s) * x)
+
+    def bend(self, s: float, mu: float, lobe: int = 1) -> float:
+        """k of glossy lobe 1 or 2 at (s, mu): its normal is normalize(N + k Incoming)."""
+        x = 1.0 - _unit(mu)
+        prefix = "BEND" if lobe == 1 else "BEND_2"
+        return _unit(self.value(prefix, s) + self.value(f"{prefix}_SLOPE", s) * x)
 
     def terms(self, s: float, mu: float):
         """[(weight, 'diffuse' | 'ggx', roughness)]: the proxy's lobes at (s, mu)."""

@@ -3,8 +3,9 @@
 The node is a ShaderNodeCustomGroup: Fast Lerp renders its Color and
 Smoothness with the paper's sampler (see export/material.py); Cycles and
 EEVEE evaluate its inner node tree, the proxy of calibration.py: a Diffuse BSDF
-and two Multiscatter GGX Glossy BSDFs whose weights depend on s and on the
-incidence N . Incoming (Geometry node), every column of the calibrated table a
+and two Multiscatter GGX Glossy BSDFs whose weights and normals (bent toward
+Incoming) depend on s and on the incidence N . Incoming (Geometry node), every
+column of the calibrated table a
 polyline in s built from Map Range nodes, one per segment (exact at s = 0, ideal
 diffuse, and at s = 1, an ideal mirror). osl/fast_lerp.osl implements the same
 proxy for Cycles' OSL Script node.
@@ -16,7 +17,7 @@ from . import calibration
 
 NODE_IDNAME = "ShaderNodeFastLerp"
 # A new table gets a new name, so files keep the proxy they were made with.
-PROXY_TREE_NAME = f".Fast Lerp Proxy 3 {calibration.VERSION}"
+PROXY_TREE_NAME = f".Fast Lerp Proxy 4 {calibration.VERSION}"
 
 
 def _piecewise_linear(nodes, links, x_socket, knots, values, location):
@@ -64,9 +65,22 @@ def _math(nodes, links, operation, *inputs, clamp=False):
     return node.outputs["Value"]
 
 
+def _vector_math(nodes, links, operation, *inputs):
+    """A Vector Math node of ``operation`` on sockets (SCALE: a vector and its Scale);
+    returns its Vector output."""
+    node = nodes.new("ShaderNodeVectorMath")
+    node.operation = operation
+    node.hide = True
+    sockets = (node.inputs[0], node.inputs["Scale"]) if operation == "SCALE" else node.inputs
+    for socket, value in zip(sockets, inputs, strict=False):
+        links.new(value, socket)
+    return node.outputs["Vector"]
+
+
 def _build_proxy_tree(name: str, table: calibration.ProxyTable) -> bpy.types.ShaderNodeTree:
     """The proxy of calibration.py as nodes: every column of ``table`` a polyline in s, the
-    weights clamp(a + b (1 - N . Incoming)), Mix Shaders weighting the three lobes."""
+    weights and bends clamp(a + b (1 - N . Incoming)), each glossy lobe about
+    normalize(N + k Incoming), Mix Shaders weighting the three lobes."""
     tree = bpy.data.node_groups.new(name, "ShaderNodeTree")
     iface = tree.interface
     color = iface.new_socket("Color", in_out="INPUT", socket_type="NodeSocketColor")
@@ -128,12 +142,17 @@ def _build_proxy_tree(name: str, table: calibration.ProxyTable) -> bpy.types.Sha
     links.new(group_in.outputs["Color"], diffuse.inputs["Color"])
     links.new(shading_normal, diffuse.inputs["Normal"])
     glossy = []
-    for key in ("ROUGHNESS", "ROUGHNESS_2"):
+    for key, bend in (("ROUGHNESS", "BEND"), ("ROUGHNESS_2", "BEND_2")):
+        k = _math(nodes, links, "MULTIPLY_ADD", column[f"{bend}_SLOPE"], x, column[bend],
+                  clamp=True)  # fmt: skip
+        toward_viewer = _vector_math(nodes, links, "SCALE", geometry.outputs["Incoming"], k)
+        bent = _vector_math(nodes, links, "NORMALIZE",
+                            _vector_math(nodes, links, "ADD", shading_normal, toward_viewer))  # fmt: skip
         lobe = nodes.new("ShaderNodeBsdfAnisotropic")
         lobe.distribution = "MULTI_GGX"
         links.new(group_in.outputs["Color"], lobe.inputs["Color"])
         links.new(column[key], lobe.inputs["Roughness"])
-        links.new(shading_normal, lobe.inputs["Normal"])
+        links.new(bent, lobe.inputs["Normal"])
         glossy.append(lobe)
     glossy_mix = nodes.new("ShaderNodeMixShader")
     links.new(second_share, glossy_mix.inputs["Fac"])

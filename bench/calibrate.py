@@ -346,7 +346,10 @@ STAGES = {
     "second lobe": tuple(PARAMETERS),
 }
 TERM_GAIN = 0.005
-UNUSED = {"DIFFUSE_SLOPE": 0.0, "GLOSSY_2": 0.0, "GLOSSY_2_SLOPE": 0.0}
+# The image fit leaves the glossy normals unbent (its lobe images are at n): only the lobe-space
+# fit (bench/lobe_fit.py) bends them.
+UNUSED = {"DIFFUSE_SLOPE": 0.0, "GLOSSY_2": 0.0, "GLOSSY_2_SLOPE": 0.0, "BEND": 0.0,
+          "BEND_SLOPE": 0.0, "BEND_2": 0.0, "BEND_2_SLOPE": 0.0}  # fmt: skip
 
 
 def clipped(params: dict, floor: float = 0.0) -> dict:

@@ -49,6 +49,19 @@ def evaluate(socket, s: float, mu: float) -> float:
     raise AssertionError(f"unexpected node {node.bl_idname} in the proxy's table")
 
 
+def bend_of(glossy):
+    """The bend k of a glossy lobe whose Normal is normalize(N + k Incoming): its k socket."""
+    normalize = glossy.inputs["Normal"].links[0].from_node
+    assert normalize.operation == "NORMALIZE"
+    add = normalize.inputs[0].links[0].from_node
+    assert add.operation == "ADD"
+    assert add.inputs[0].links[0].from_node.bl_idname == "ShaderNodeMix"  # the shading normal
+    scale = add.inputs[1].links[0].from_node
+    assert scale.operation == "SCALE"
+    assert scale.inputs[0].links[0].from_socket.name == "Incoming"
+    return scale.inputs["Scale"]
+
+
 def test_table_is_exact_at_the_ends_and_checked(extension):
     """s = 0: the Diffuse BSDF alone; s = 1: one Glossy lobe of roughness 0; at every mu."""
     cal = calibration(extension)
@@ -57,6 +70,7 @@ def test_table_is_exact_at_the_ends_and_checked(extension):
         assert [w for w, _, _ in cal.proxy_terms(0.0, mu)[1:]] == [0.0, 0.0]
         (wd, _, _), (w1, _, r1), (w2, _, r2) = cal.proxy_terms(1.0, mu)
         assert wd == 0.0 and w1 + w2 == 1.0 and r1 == r2 == 0.0
+        assert cal.TABLE.bend(1.0, mu, 1) == cal.TABLE.bend(1.0, mu, 2) == 0.0
     assert cal.proxy_roughness(-1.0) == cal.proxy_roughness(0.0)
     for s in np.linspace(0.0, 1.0, 23):
         for mu in (0.0, 0.5, 1.0):
@@ -94,6 +108,9 @@ def test_node_group_implements_the_table(fresh, extension):
             assert evaluate(glossy[0].inputs["Roughness"], s, mu) == pytest.approx(r1, abs=1e-6)
             assert evaluate(glossy[1].inputs["Roughness"], s, mu) == pytest.approx(r2, abs=1e-6)
             assert evaluate(outer.inputs["Fac"], s, mu) == pytest.approx(wd, abs=1e-6)
+            for lobe, node in enumerate(glossy, start=1):
+                k = evaluate(bend_of(node), s, mu)
+                assert k == pytest.approx(cal.TABLE.bend(s, mu, lobe), abs=1e-6)
             share = w2 / (w1 + w2) if w1 + w2 > 0 else None
             if share is not None:
                 assert evaluate(inner.inputs["Fac"], s, mu) == pytest.approx(share, abs=1e-6)
