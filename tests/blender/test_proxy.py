@@ -41,8 +41,9 @@ def test_calibrated_proxy_beats_the_single_lobe_proxy_on_an_unseen_small_light_s
             single_lobe.use_in_material(mat)
     single = cycles_image()
     # The mid-range spheres, where the single lobe missed most (the 30% at s = 0.35-0.6).
-    # Measured here with the lobe-space table: 29.6% -> 25.4% (seeds 5 and 6 alike, noise
-    # floor 4.9%); bench/proxy_accuracy.py at 96 pixels: 33.6% -> 25.8% and 35.8% -> 31.0%.
+    # Measured here with the unbent lobe-space table: 29.6% -> 25.4% (seeds 5 and 6 alike, noise
+    # floor 4.9%); bench/proxy_accuracy.py at 96 pixels with the bent-normal table: 33.5% ->
+    # 13.8% and 36.4% -> 19.9% (the unbent table: 25.8%, 31.0%).
     weight = masks[0.35] + masks[0.6]
     error_calibrated = stats.relative_error(fast_lerp, calibrated, weight)
     error_single = stats.relative_error(fast_lerp, single, weight)
