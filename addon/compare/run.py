@@ -351,6 +351,10 @@ def build_report(scene, exported, options, images, masks) -> dict:
                 "table": calibration.VERSION,
                 "lobes_at_normal_incidence": calibration.proxy_terms(s, 1.0),
                 "lobes_at_60_degrees": calibration.proxy_terms(s, 0.5),
+                # k of each glossy lobe's normal normalize(N + k Incoming) at 60 degrees
+                "glossy_bends_at_60_degrees": [
+                    calibration.TABLE.bend(s, 0.5, lobe) for lobe in (1, 2)
+                ],
             }
         entry.update(measure(images, weight, engines))
         materials.append(entry)
