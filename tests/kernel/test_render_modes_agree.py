@@ -5,8 +5,9 @@ The lights are large so that BSDF sampling alone hits them often enough for
 the per-pixel means to be near normal (the Z-test's assumption)."""
 
 import fastlerp_kernel as fk
+import numpy as np
 import pytest
-from fastlerp_kernel.procedural import LIT_LIGHTS, lit_sphere_scene
+from fastlerp_kernel.procedural import LIT_LIGHTS, lit_sphere_scene, quad
 from stats import ALPHA, z_test_images
 
 SPHERE_MATERIALS = {
@@ -17,6 +18,7 @@ SPHERE_MATERIALS = {
 
 
 CASES = [(m, li) for m in SPHERE_MATERIALS for li in LIT_LIGHTS]
+PROBED = ("lerp_0.5", "lerp_0.95")  # lobes that draw extra BSDF samples of direct light
 
 
 @pytest.mark.parametrize("material,lights", CASES)
@@ -31,3 +33,31 @@ def test_paper_and_nee_modes_converge_to_the_same_image(material, lights):
     )  # fmt: skip
     assert res.passed, f"paper and nee differ: {res.summary()}"
     assert a.combined[..., :3].mean() > 1e-3, "the scene must be lit"
+
+
+def env_and_emitter_scene(material: dict):
+    """lit_sphere_scene's area light beside an emissive panel (light-sampled triangles)
+    under a smooth environment map (light-sampled): the extra BSDF samples then trace
+    every ray and gather all three, where with only analytic lights they trace none
+    that meets no light."""
+    scene = lit_sphere_scene(material, "area")
+    glow = scene.add_material({"type": "emission", "color": [1.0, 0.8, 0.6], "strength": 3.0})
+    v, i = quad(3.0, (-2.0, -1.0, 3.0))
+    scene.add_mesh(v, i[:, ::-1].copy(), glow, name="panel")  # facing down
+    sky = np.ones((8, 16, 4), np.float32)
+    sky[..., :3] = np.linspace(0.2, 1.0, 8, dtype=np.float32)[:, None, None]
+    scene.set_world([0, 0, 0], 0.5, texture=scene.add_texture(sky, "linear", "sky"))
+    return scene
+
+
+@pytest.mark.parametrize("material", PROBED)
+def test_modes_agree_with_an_environment_map_and_an_emissive_mesh(material):
+    prepared = fk.prepare(env_and_emitter_scene(SPHERE_MATERIALS[material]))
+    a = fk.render(prepared, samples=16384, max_bounces=6, mode="paper", seed=1)
+    b = fk.render(prepared, samples=1024, max_bounces=6, mode="nee", seed=2)
+    res = z_test_images(
+        a.combined[..., :3], a.variance, a.count[..., None],
+        b.combined[..., :3], b.variance, b.count[..., None],
+        alpha=ALPHA / len(PROBED),
+    )  # fmt: skip
+    assert res.passed, f"paper and nee differ: {res.summary()}"

@@ -9,6 +9,11 @@
  *          (material_direct_probes): its n_b BSDF samples then each count
  *          1 / n_b of the light they find and weigh n_b p against the light
  *          sample's density (Veach 1997, section 9.2.2, with sample counts).
+ *          The extra samples gather only sources that light sampling also
+ *          draws there; the path's own BSDF ray collects the others (the
+ *          constant world, a light of pick probability 0) with weight 1
+ *          (lights.h, BsdfRayMis), so each source's weights still sum to one,
+ *          and an extra sample that meets no such source traces no ray.
  * On a Fast Lerp surface NEE needs f cos = colour * p(wi), which has no closed
  * form. It uses an unbiased stratified estimate of p (bsdf_lerp_pdf_n with a
  * random jitter), and both MIS weights use one deterministic proxy density
@@ -160,10 +165,15 @@ FL_FN vec3 fl_clamp_light(FL_KG_DECL vec3 c, bool direct) {
 }
 
 /* Light that the extra BSDF sample k (uniforms u) of the first vertex finds
- * (integrator.h's file comment): the bounded lights along its ray, the
- * background if it escapes, else the emission of the surface it meets, each
- * weighted by the power heuristic at density n_b p against light sampling
- * from xo (shading normal n, local frame t, bt, n). The sample's weight and
+ * (integrator.h's file comment): only what light sampling also draws (the
+ * bounded lights, the light-sampled emissive triangles, an environment map,
+ * sun disks), weighted by the power heuristic at density n_b p against light
+ * sampling from xo (shading normal n, local frame t, bt, n) with share 1 / n_b;
+ * the path's own BSDF ray collects the rest (bsdf_ray_mis). Cheap where it
+ * finds nothing: without light-sampled triangles it first meets the analytic
+ * lights (the light tree) and the sampled background along its direction and
+ * traces no ray if there are none, an any-hit ray if there is one; the lerp
+ * density is evaluated only for a found light. The sample's weight and
  * colour included, the throughput not; `rays` says whether it traced one. */
 struct ProbeLight {
   vec3 light;
@@ -173,7 +183,6 @@ struct ProbeLight {
 FL_FN ProbeLight direct_probe(FL_KG_DECL ShadingPoint sp, vec3 wo_l, vec3 u, vec3 xo, vec3 n,
                               vec3 t, vec3 bt, float n_b) {
   MaterialParams m = sp.mat;
-  vec3 ng = sp.ng;
   ProbeLight pl;
   pl.light = vec3(0.0f);
   pl.rays = 0u;
@@ -181,18 +190,35 @@ FL_FN ProbeLight direct_probe(FL_KG_DECL ShadingPoint sp, vec3 wo_l, vec3 u, vec
   if (bs.flags == FL_SAMPLE_ABSORBED || !(max(max(bs.weight.x, bs.weight.y), bs.weight.z) > 0.0f))
     return pl;
   vec3 wi = normalize(t * bs.wi.x + bt * bs.wi.y + n * bs.wi.z);
-  if (dot(wi, ng) <= 0.0f) return pl;
-  Hit hit = scene_intersect(FL_KG xo, wi, 0.0f, FL_FLT_MAX, false);
+  if (dot(wi, sp.ng) <= 0.0f) return pl;
+  BsdfRayMis mis = bsdf_ray_mis(0.0f, 1.0f / n_b, 0.0f, true);
+  bool triangles = FL_FRAME.light_count > FL_FRAME.analytic_light_count;
+  bool background = light_background_sampled(FL_KG wi);
+  LightsAlong ahead = lights_along(FL_KG xo, wi, n, FL_FLT_MAX, mis, false, true);
+  float tmax = FL_FLT_MAX;
+  bool any_hit = false;
+  if (!triangles) {
+    uint sources = ahead.count + (background ? 1u : 0u);
+    if (sources == 0u) return pl;
+    any_hit = sources == 1u; /* is the one source visible */
+    if (!background) tmax = ahead.t_far;
+  }
+  Hit hit = scene_intersect(FL_KG xo, wi, 0.0f, tmax, any_hit);
   pl.rays = 1u;
-  float pdf = n_b * material_mis_pdf(FL_KG m, wo_l, bs.wi);
-  vec3 found = light_intersect(FL_KG xo, wi, n, hit.t, pdf, true, false);
-  if (hit.prim == FL_NO_HIT) {
-    found = found + light_background(FL_KG xo, wi, n, pdf, true, false);
-  } else {
+  bool escaped = hit.prim == FL_NO_HIT;
+  bool emitter = !escaped && !any_hit && FL_FETCH(tri_light, hit.prim) != FL_NO_LIGHT;
+  bool lit = escaped ? ahead.count > 0u
+                     : !any_hit && ahead.count > 0u &&
+                           lights_along(FL_KG xo, wi, n, hit.t, mis, false, true).count > 0u;
+  if (!(lit || emitter || (escaped && background))) return pl;
+  mis.pdf = n_b * material_mis_pdf(FL_KG m, wo_l, bs.wi);
+  vec3 found =
+      lit ? light_intersect(FL_KG xo, wi, n, escaped ? FL_FLT_MAX : hit.t, mis, false) : vec3(0.0f);
+  if (escaped && background) found = found + light_background(FL_KG xo, wi, n, mis, false);
+  if (emitter) {
     MaterialParams mh = shading_point(FL_KG hit, wi, 0.5f).mat;
-    if (fl_luminance(mh.emission) > 0.0f)
-      found = found +
-              mh.emission * fl_mis_power(pdf, light_emitter_pdf(FL_KG hit.prim, xo, n, wi, hit.t));
+    found = found +
+            mh.emission * bsdf_ray_weight(mis, light_emitter_pdf(FL_KG hit.prim, xo, n, wi, hit.t));
   }
   pl.light = found * bs.weight * bump_shadowing(sp, n, wi, m.kind == FL_MATERIAL_DIFFUSE, false);
   return pl;
@@ -236,7 +262,7 @@ FL_FN PathSample path_trace(FL_KG_DECL uint px, uint py, uint sample_index) {
   float bsdf_pdf = 0.0f;
   vec3 prev_n = vec3(0.0f, 0.0f, 1.0f);
   bool nee = FL_FRAME.mode == FL_MODE_NEE;
-  float direct_share = 1.0f; /* of the light this ray finds: 1 / n_b of the vertex it left */
+  float direct_share = 1.0f; /* of light-sampled sources this ray finds: 1 / n_b of its vertex */
   uint diffuse_bounces = 0u; /* scatters of each kind so far */
   uint glossy_bounces = 0u;
 
@@ -245,18 +271,16 @@ FL_FN PathSample path_trace(FL_KG_DECL uint px, uint py, uint sample_index) {
     ps.rays++;
     /* What this ray finds was scattered at vertex bounce - 1 (Cycles' clamp bounce). */
     bool direct = bounce <= 1u;
-    vec3 found_throughput = throughput * direct_share;
+    BsdfRayMis mis = bsdf_ray_mis(bsdf_pdf, direct_share, 1.0f, use_mis && nee);
     ps.radiance =
-        ps.radiance + fl_clamp_light(FL_KG found_throughput *
-                                         light_intersect(FL_KG org, dir, prev_n, hit.t, bsdf_pdf,
-                                                         use_mis && nee, bounce == 0u),
+        ps.radiance + fl_clamp_light(FL_KG throughput * light_intersect(FL_KG org, dir, prev_n,
+                                                                        hit.t, mis, bounce == 0u),
                                      direct);
     if (hit.prim == FL_NO_HIT) {
       ps.radiance =
-          ps.radiance +
-          fl_clamp_light(FL_KG found_throughput * light_background(FL_KG org, dir, prev_n, bsdf_pdf,
-                                                                   use_mis && nee, bounce == 0u),
-                         direct);
+          ps.radiance + fl_clamp_light(FL_KG throughput * light_background(FL_KG org, dir, prev_n,
+                                                                           mis, bounce == 0u),
+                                       direct);
       break;
     }
 
@@ -277,10 +301,10 @@ FL_FN PathSample path_trace(FL_KG_DECL uint px, uint py, uint sample_index) {
 
     /* Emission, weighted against the light sampling of this triangle. */
     if (fl_luminance(m.emission) > 0.0f) {
-      float w = 1.0f;
-      if (use_mis && nee)
-        w = fl_mis_power(bsdf_pdf, light_emitter_pdf(FL_KG hit.prim, org, prev_n, dir, hit.t));
-      ps.radiance = ps.radiance + fl_clamp_light(FL_KG found_throughput * m.emission * w, direct);
+      float w = mis.use_mis ? bsdf_ray_weight(
+                                  mis, light_emitter_pdf(FL_KG hit.prim, org, prev_n, dir, hit.t))
+                            : 1.0f;
+      ps.radiance = ps.radiance + fl_clamp_light(FL_KG throughput * m.emission * w, direct);
     }
     /* A vertex within every limit still gathers direct light (NEE and the
      * emission its BSDF ray finds), as Cycles: max_bounces = 0 is direct
@@ -303,7 +327,8 @@ FL_FN PathSample path_trace(FL_KG_DECL uint px, uint py, uint sample_index) {
     vec3 wo_l = vec3(dot(wo, t), dot(wo, bt), dot(wo, n));
     vec3 xo = fl_offset_origin(sp.p, ng);
     /* BSDF samples of this vertex's direct light: the path's own and the probes. */
-    uint probes = (nee && bounce == 0u) ? material_direct_probes(m) : 0u;
+    uint probes =
+        (nee && bounce == 0u && FL_FRAME.light_total > 0.0f) ? material_direct_probes(m) : 0u;
     float n_b = float(probes + 1u);
 
     if (nee && FL_FRAME.light_count > 0u && !material_is_delta(m)) {
@@ -334,7 +359,7 @@ FL_FN PathSample path_trace(FL_KG_DECL uint px, uint py, uint sample_index) {
     for (uint k = 0u; k < probes; k++) {
       ProbeLight pl = direct_probe(FL_KG sp, wo_l, sampler_probe(smp, k).bsdf, xo, n, t, bt, n_b);
       ps.rays += pl.rays;
-      ps.radiance = ps.radiance + fl_clamp_light(FL_KG throughput * (pl.light / n_b), true);
+      ps.radiance = ps.radiance + fl_clamp_light(FL_KG throughput * pl.light, true);
     }
 
     MaterialSample bs = material_sample(FL_KG m, wo_l, ub.bsdf);

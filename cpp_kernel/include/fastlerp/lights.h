@@ -182,27 +182,68 @@ FL_FN LightSample light_sample(FL_KG_DECL vec3 x, vec3 n, vec3 u) {
   return ls;
 }
 
+/* How a BSDF-sampled ray from a vertex weighs the light it finds: one of the
+ * vertex's n_b BSDF samples of direct light (integrator.h's file comment). A
+ * source that light sampling can draw in that direction (density > 0) gets
+ * `share` (1 / n_b) of the power heuristic of `pdf` (n_b p) against light
+ * sampling; one it never draws (the constant world, a light facing away)
+ * gets `unsampled`: 1 for the path's own ray, 0 for the extra samples, so
+ * that the weights of each source still sum to one (Veach 1997, 9.2.2).
+ * Without use_mis (the camera ray, after a delta bounce, the paper's mode)
+ * every source counts 1. */
+struct BsdfRayMis {
+  float pdf;
+  float share;
+  float unsampled;
+  bool use_mis;
+};
+
+FL_FN BsdfRayMis bsdf_ray_mis(float pdf, float share, float unsampled, bool use_mis) {
+  BsdfRayMis b;
+  b.pdf = pdf;
+  b.share = share;
+  b.unsampled = unsampled;
+  b.use_mis = use_mis;
+  return b;
+}
+
+/* The weight of a source that light sampling draws with density light_pdf. */
+FL_FN float bsdf_ray_weight(BsdfRayMis b, float light_pdf) {
+  if (!b.use_mis) return 1.0f;
+  return light_pdf > 0.0f ? b.share * fl_mis_power(b.pdf, light_pdf) : b.unsampled;
+}
+
 /* Light of analytic light i along the ray, weighted as light_intersect's. */
 FL_FN vec3 light_intersect_one(FL_KG_DECL uint i, vec3 org, vec3 dir, vec3 n, float tmax,
-                               float bsdf_pdf, bool use_mis, bool camera_ray) {
+                               BsdfRayMis mis, bool camera_ray) {
   Light l = FL_FETCH(lights, i);
   if (camera_ray && (l.flags & FL_LIGHT_FLAG_CAMERA) == 0u) return vec3(0.0f);
   LightHit h = light_hit_type(l, org, dir);
   if (!(h.t > 0.0f) || h.t >= tmax) return vec3(0.0f);
-  float w = use_mis ? fl_mis_power(bsdf_pdf, h.pdf * light_pick_pmf(FL_KG i, org, n)) : 1.0f;
+  float w = mis.use_mis ? bsdf_ray_weight(mis, h.pdf * light_pick_pmf(FL_KG i, org, n)) : 1.0f;
   return h.radiance * w;
 }
 
-/* Radiance that a ray from org collects from the points and areas in front
- * of the surface at tmax (Cycles' lights are transparent to rays). With
- * use_mis each light is weighted against its sampling density at the ray's
- * origin org with normal n; camera rays see only lights flagged
- * FL_LIGHT_FLAG_CAMERA. The light tree doubles as the lights' BVH: only the
+/* The analytic lights (points, areas) that a ray from org meets before tmax:
+ * their radiance weighted by `mis` against their sampling density at org
+ * with normal n (Cycles' lights are transparent to rays), how many they are
+ * and the farthest one's distance; camera rays see only lights flagged
+ * FL_LIGHT_FLAG_CAMERA. With count_only the radiance is left 0 (no pick
+ * densities evaluated). The light tree doubles as the lights' BVH: only the
  * lights whose boxes the ray enters are tested. */
-FL_FN vec3 light_intersect(FL_KG_DECL vec3 org, vec3 dir, vec3 n, float tmax, float bsdf_pdf,
-                           bool use_mis, bool camera_ray) {
-  vec3 sum = vec3(0.0f);
-  if (FL_FRAME.light_tree_nodes == 0u) return sum; /* no bounded light */
+struct LightsAlong {
+  vec3 radiance;
+  uint count;
+  float t_far;
+};
+
+FL_FN LightsAlong lights_along(FL_KG_DECL vec3 org, vec3 dir, vec3 n, float tmax, BsdfRayMis mis,
+                               bool camera_ray, bool count_only) {
+  LightsAlong la;
+  la.radiance = vec3(0.0f);
+  la.count = 0u;
+  la.t_far = 0.0f;
+  if (FL_FRAME.light_tree_nodes == 0u) return la; /* no bounded light */
   TraceRay r = trace_ray_make(org, dir);
   uint stack[FL_LIGHT_TREE_MAX_DEPTH];
   int sp = 0;
@@ -212,8 +253,16 @@ FL_FN vec3 light_intersect(FL_KG_DECL vec3 org, vec3 dir, vec3 n, float tmax, fl
     bool enter = (nd.flags & FL_LIGHT_TREE_ANALYTIC) != 0u &&
                  box_entry(r, nd.lo, nd.hi, 0.0f, tmax) < FL_FLT_MAX;
     if (enter && (nd.flags & FL_LIGHT_TREE_LEAF) != 0u) {
-      sum = sum +
-            light_intersect_one(FL_KG nd.child, org, dir, n, tmax, bsdf_pdf, use_mis, camera_ray);
+      if (count_only) {
+        float t = light_hit_type(FL_FETCH(lights, nd.child), org, dir).t;
+        if (t > 0.0f && t < tmax) {
+          la.count++;
+          la.t_far = max(la.t_far, t);
+        }
+      } else {
+        la.radiance =
+            la.radiance + light_intersect_one(FL_KG nd.child, org, dir, n, tmax, mis, camera_ray);
+      }
     } else if (enter) {
       stack[sp] = nd.child;
       sp++;
@@ -224,13 +273,20 @@ FL_FN vec3 light_intersect(FL_KG_DECL vec3 org, vec3 dir, vec3 n, float tmax, fl
     sp--;
     node = stack[sp];
   }
-  return sum;
+  return la;
+}
+
+/* Radiance that a ray from org collects from the points and areas in front
+ * of the surface at tmax, weighted by `mis` (lights_along). */
+FL_FN vec3 light_intersect(FL_KG_DECL vec3 org, vec3 dir, vec3 n, float tmax, BsdfRayMis mis,
+                           bool camera_ray) {
+  return lights_along(FL_KG org, dir, n, tmax, mis, camera_ray, false).radiance;
 }
 
 /* Radiance of the background along an escaped ray from org (world plus sun
- * disks), weighted as light_intersect's. Camera rays see the world, and the
- * suns flagged FL_LIGHT_FLAG_CAMERA. */
-FL_FN vec3 light_background(FL_KG_DECL vec3 org, vec3 dir, vec3 n, float bsdf_pdf, bool use_mis,
+ * disks), weighted by `mis` as light_intersect's. Camera rays see the world,
+ * and the suns flagged FL_LIGHT_FLAG_CAMERA. */
+FL_FN vec3 light_background(FL_KG_DECL vec3 org, vec3 dir, vec3 n, BsdfRayMis mis,
                             bool camera_ray) {
   vec3 sum = vec3(0.0f);
   for (uint i = 0u; i < FL_FRAME.infinite_light_count; i++) {
@@ -246,10 +302,21 @@ FL_FN vec3 light_background(FL_KG_DECL vec3 org, vec3 dir, vec3 n, float bsdf_pd
       h = light_hit_type(l, org, dir);
     }
     if (!(h.t > 0.0f)) continue;
-    float w = use_mis ? fl_mis_power(bsdf_pdf, h.pdf * light_pick_pmf(FL_KG i, org, n)) : 1.0f;
+    float w = mis.use_mis ? bsdf_ray_weight(mis, h.pdf * light_pick_pmf(FL_KG i, org, n)) : 1.0f;
     sum = sum + h.radiance * w;
   }
   return sum;
+}
+
+/* Whether an escaped ray along dir can find light that light sampling draws:
+ * some environment map, or the disk of a sun about dir. */
+FL_FN bool light_background_sampled(FL_KG_DECL vec3 dir) {
+  for (uint i = 0u; i < FL_FRAME.infinite_light_count; i++) {
+    Light l = FL_FETCH(lights, i);
+    if (l.type == FL_LIGHT_ENV || (l.type == FL_LIGHT_SUN && sun_light_eval(l, dir).t > 0.0f))
+      return true;
+  }
+  return false;
 }
 
 /* MIS density of light sampling for a ray from org (normal n) that hits the

@@ -49,8 +49,8 @@
 #define FL_LERP_ESTIMATE_NODES 2
 #define FL_LERP_PROXY_NODES 4
 /* Extra BSDF samples of direct light at the first vertex for s >= FL_LERP_PROBE_MIN_S. */
-#define FL_LERP_DIRECT_PROBES 3u
-#define FL_LERP_PROBE_MIN_S 0.7f
+#define FL_LERP_DIRECT_PROBES 4u
+#define FL_LERP_PROBE_MIN_S 0.3f
 
 FL_NAMESPACE_BEGIN
 
@@ -332,12 +332,15 @@ FL_FN MaterialSample material_specular_sample(MaterialParams m, vec3 wo, vec3 u,
 }
 
 /* Extra BSDF samples of direct light the integrator draws at a path's first
- * vertex (FL_SAMPLER_MAX_PROBES at most). A Fast Lerp lobe at s >= 0.7 puts
- * most of its mass in a near-mirror core that light sampling cannot serve
- * (its density is singular at the mirror direction), so under NEE nearly all
- * of a highlight's noise is in the BSDF-sampled hits on the light: on the
- * standard scene (96 px, 64 spp) three extra samples cut the sphere's variance
- * 44-61% at s = 0.7-0.95 for about 35% more time per sample. */
+ * vertex (FL_SAMPLER_MAX_PROBES at most). A Fast Lerp lobe puts much of its
+ * mass in a near-mirror core that light sampling cannot serve (its density is
+ * singular at the mirror direction), so under NEE much of a highlight's noise
+ * is in the BSDF-sampled hits on the light. The extra samples trace a ray
+ * only toward a light-sampled source (integrator.h's direct_probe), so they
+ * are cheap: on the standard scene (96 px, 64 spp, 8 seeds, callgrind) four
+ * of them give the sphere 0.67x (s = 0.3) and 0.53x (0.5) the variance for
+ * about 10% more instructions per sample, and against three at s >= 0.7
+ * 0.91-0.98x for 3%. */
 FL_FN uint material_direct_probes(MaterialParams m) {
   return (m.kind == FL_MATERIAL_LERP && m.param >= FL_LERP_PROBE_MIN_S && m.param < 1.0f)
              ? FL_LERP_DIRECT_PROBES
