@@ -340,7 +340,7 @@ FL_FN MaterialSample material_specular_sample(MaterialParams m, vec3 wo, vec3 u,
  * are cheap: on the standard scene (96 px, 64 spp, 8 seeds, callgrind) four
  * of them give the sphere 0.67x (s = 0.3) and 0.53x (0.5) the variance for
  * about 10% more instructions per sample, and against three at s >= 0.7
- * 0.91-0.98x for 3%. */
+ * 0.82-0.98x for 2-3%. */
 FL_FN uint material_direct_probes(MaterialParams m) {
   return (m.kind == FL_MATERIAL_LERP && m.param >= FL_LERP_PROBE_MIN_S && m.param < 1.0f)
              ? FL_LERP_DIRECT_PROBES
