@@ -3,7 +3,7 @@
 #   make bench  prints the benchmarks' figures
 #   make extension  builds the Blender extension zip into build/extension/
 #   make demo   renders the demo scene to out/demo.png and out/demo.exr
-#   make calibrate       refits the node's Cycles proxy in lobe space (python -m bench.calibrate --lobe-space --write, ~5 min)
+#   make calibrate       refits the node's Cycles proxy in lobe space (python -m bench.calibrate --lobe-space --write, ~30 min on the 2-vCPU VM, loaded)
 #   make bench-standard  the nine-material benchmark against Cycles (python -m bench.standard, ~30 min)
 #   make bench-many-lights  light tree, power CDF and Cycles on 120 lights (python -m bench.many_lights, ~3 min)
 #   make bench-clean     adaptive sampling and the Quality presets (python -m bench.clean_image, ~5 min)
