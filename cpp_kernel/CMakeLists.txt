@@ -65,6 +65,7 @@ function(fl_embed_shader name)
 endfunction()
 
 fl_embed_shader(parity)
+fl_embed_shader(light_parity)
 fl_embed_shader(render)
 
 nanobind_add_module(_core NB_STATIC src/sampling_module.cpp src/render_module.cpp src/render.cpp

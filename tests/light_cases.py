@@ -197,6 +197,16 @@ def assert_renders_irradiance_over_pi(case: LightCase, backend: str = "cpu") -> 
     assert res.passed, f"{case.name} on {backend}: {res.summary()}"
 
 
+def env_pixels(h=32, w=64):
+    """An environment map (RGBA, linear): a dim sky-blue map with a small bright patch
+    (4 x 4 texels) high in the sky."""
+    px = np.zeros((h, w, 4), np.float32)
+    px[..., :3] = [0.05, 0.07, 0.1]
+    px[..., 3] = 1
+    px[h - 8 : h - 4, 10:14, :3] = [40.0, 32.0, 25.0]
+    return px
+
+
 def many_lights_scene(n_points: int = 40, n_areas: int = 20, rings: int = 12) -> fk.Scene:
     """The lit plane under points, spots and area lights of random power scattered
     above it, a sun and an emissive sphere of triangles."""

@@ -6,9 +6,8 @@
 #include <cstring>
 #include <vector>
 
-#include "fastlerp/intersect.h"
-#include "fastlerp/lights.h"
-#include "numpy_arrays.h"
+#include "fastlerp/light_api.h"
+#include "light_records.h"
 
 namespace nb = nanobind;
 using namespace fastlerp;
@@ -34,61 +33,33 @@ TriVerts tri_of(const Tri &c) {
 
 vec3 row(const Rows3 &a, size_t i) { return vec3(a(i, 0), a(i, 1), a(i, 2)); }
 
-// light_sample_type of light l from x[i] with uniforms u[i].
+// light_sample_type of light l from x[i] with uniforms u[i]: the records of
+// FL_LIGHT_OP_SAMPLE_ONE (light_records.h).
 nb::dict sample_records(const Bytes &light, const Tri &tri, const Rows3 &x, const Rows2 &u) {
   Light l = light_of(light);
   TriVerts tv = tri_of(tri);
   size_t n = x.shape(0);
   if (u.shape(0) != n) throw nb::value_error("x and u must have as many rows");
-  std::vector<float> wi(3 * n), radiance(3 * n), dist(n), pdf(n);
-  std::vector<uint8_t> valid(n), delta(n);
-  for (size_t i = 0; i < n; ++i) {
-    LightSample ls = light_sample_type(l, tv, row(x, i), vec2(u(i, 0), u(i, 1)));
-    wi[3 * i] = ls.wi.x, wi[3 * i + 1] = ls.wi.y, wi[3 * i + 2] = ls.wi.z;
-    radiance[3 * i] = ls.radiance.x, radiance[3 * i + 1] = ls.radiance.y;
-    radiance[3 * i + 2] = ls.radiance.z;
-    dist[i] = ls.dist, pdf[i] = ls.pdf, valid[i] = ls.valid, delta[i] = ls.delta;
-  }
-  nb::dict out;
-  out["wi"] = to_numpy(std::move(wi), {n, 3});
-  out["radiance"] = to_numpy(std::move(radiance), {n, 3});
-  out["dist"] = to_numpy(std::move(dist), {n});
-  out["pdf"] = to_numpy(std::move(pdf), {n});
-  out["valid"] = to_numpy(std::move(valid), {n});
-  out["delta"] = to_numpy(std::move(delta), {n});
-  return out;
+  std::vector<LightRecord> recs(n);
+  for (size_t i = 0; i < n; ++i)
+    recs[i] = light_record_set_sample(light_record_none(),
+                                      light_sample_type(l, tv, row(x, i), vec2(u(i, 0), u(i, 1))));
+  return light_records_dict(FL_LIGHT_OP_SAMPLE_ONE, recs);
 }
 
-// What the ray org[i] + t dir[i] sees of light l: t (< 0: missed), the
-// sampling pdf of that direction and the radiance.
+// What the ray org[i] + t dir[i] sees of light l (light_hit_one_type): the
+// records of FL_LIGHT_OP_HIT_ONE, t (< 0: missed), the sampling pdf of that
+// direction and the radiance.
 nb::dict hit_records(const Bytes &light, const Tri &tri, const Rows3 &org, const Rows3 &dir) {
   Light l = light_of(light);
   TriVerts tv = tri_of(tri);
   size_t n = org.shape(0);
   if (dir.shape(0) != n) throw nb::value_error("org and dir must have as many rows");
-  std::vector<float> t(n), pdf(n), radiance(3 * n);
-  for (size_t i = 0; i < n; ++i) {
-    vec3 o = row(org, i), d = row(dir, i);
-    LightHit h = light_hit_none();
-    if (l.type == FL_LIGHT_TRIANGLE) {
-      Hit th = triangle_intersect(trace_ray_make(o, d), tv, 0.0f, FL_FLT_MAX, 0u);
-      if (th.prim != FL_NO_HIT) {
-        h.t = th.t;
-        h.pdf = triangle_light_pdf(tv, o, d, th.t);
-        h.radiance = l.radiance;
-      }
-    } else {
-      h = light_hit_type(l, o, d);
-    }
-    t[i] = h.t, pdf[i] = h.pdf;
-    radiance[3 * i] = h.radiance.x, radiance[3 * i + 1] = h.radiance.y;
-    radiance[3 * i + 2] = h.radiance.z;
-  }
-  nb::dict out;
-  out["t"] = to_numpy(std::move(t), {n});
-  out["pdf"] = to_numpy(std::move(pdf), {n});
-  out["radiance"] = to_numpy(std::move(radiance), {n, 3});
-  return out;
+  std::vector<LightRecord> recs(n);
+  for (size_t i = 0; i < n; ++i)
+    recs[i] = light_record_set_hit(light_record_none(),
+                                   light_hit_one_type(l, tv, row(org, i), row(dir, i)));
+  return light_records_dict(FL_LIGHT_OP_HIT_ONE, recs);
 }
 
 }  // namespace

@@ -5,12 +5,15 @@
 
 #include <cmath>
 #include <cstring>
+#include <initializer_list>
 #include <stdexcept>
+#include <utility>
 
 #include "fastlerp/integrator.h"
-#include "fastlerp/lights.h"
+#include "fastlerp/light_api.h"
 #include "fastlerp/materials.h"
 #include "fastlerp/sampler.h"
+#include "light_records.h"
 #include "numpy_arrays.h"
 #include "render.h"
 #include "vulkan/vk_render.h"
@@ -195,55 +198,108 @@ nb::dict render_vulkan(PyScene &self, uint32_t device, const In<uint8_t> &frame_
   return result_dict(acc, stats, want_passes);
 }
 
+// The queries of a light_records call, checked: whole LightQuery rows, and a
+// light of the scene in each query of an op on one light.
+std::vector<LightQuery> light_queries(const PreparedScene &s, uint32_t op,
+                                      const In<uint8_t> &bytes) {
+  check_light_op(op);
+  std::vector<LightQuery> queries = from_bytes<LightQuery>(bytes, "queries");
+  const bool one_light =
+      op == FL_LIGHT_OP_SAMPLE_ONE || op == FL_LIGHT_OP_PICK_PMF || op == FL_LIGHT_OP_HIT_ONE;
+  if (one_light)
+    for (const LightQuery &q : queries)
+      if (q.light >= s.lights.size())
+        throw nb::value_error("queries: light must be the index of a light of the scene");
+  return queries;
+}
+
+// light_record(op, q) on the CPU for each query (light_api.h).
+std::vector<LightRecord> cpu_light_records(const PreparedScene &s, const FrameParams &frame,
+                                           uint32_t op, const std::vector<LightQuery> &queries) {
+  const KernelGlobals kg = kernel_globals(s, frame);
+  std::vector<LightRecord> recs(queries.size());
+  for (size_t i = 0; i < queries.size(); ++i) recs[i] = light_record(kg, op, queries[i]);
+  return recs;
+}
+
+FrameParams light_frame(const PreparedScene &s, const In<uint8_t> &frame_bytes) {
+  return scene_frame(s, parse_settings(frame_bytes, 1, 1, false, 0.0).frame);
+}
+
+// The records of op for the packed LightQuery rows `queries` under the
+// frame's light_sampler (light_records.h's dict).
+nb::dict light_records(PyScene &self, const In<uint8_t> &frame_bytes, uint32_t op,
+                       const In<uint8_t> &queries) {
+  const FrameParams frame = light_frame(self.scene, frame_bytes);
+  std::vector<LightQuery> q = light_queries(self.scene, op, queries);
+  std::vector<LightRecord> recs;
+  {
+    nb::gil_scoped_release release;
+    recs = cpu_light_records(self.scene, frame, op, q);
+  }
+  return light_records_dict(op, recs);
+}
+
+// The same records from light_parity.comp on Vulkan device `device`.
+nb::dict light_records_vulkan(PyScene &self, uint32_t device, const In<uint8_t> &frame_bytes,
+                              uint32_t op, const In<uint8_t> &queries, double timeout_s) {
+  if (!(timeout_s > 0.0) || !std::isfinite(timeout_s))
+    throw nb::value_error("timeout_s must be positive and finite");
+  const FrameParams frame = light_frame(self.scene, frame_bytes);
+  std::vector<LightQuery> q = light_queries(self.scene, op, queries);
+  std::vector<LightRecord> recs;
+  {
+    nb::gil_scoped_release release;
+    recs = vk::light_records_on_device(device, self.scene, self.key, frame, op, q, timeout_s);
+  }
+  return light_records_dict(op, recs);
+}
+
+LightQuery point_query(const In<float> &x, const In<float> &n, size_t i) {
+  LightQuery q{};
+  q.x = vec3(x.data()[3 * i], x.data()[3 * i + 1], x.data()[3 * i + 2]);
+  q.n = vec3(n.data()[3 * i], n.data()[3 * i + 1], n.data()[3 * i + 2]);
+  return q;
+}
+
 // light_pick at shading points x[i] with normals n[i] and uniforms u[i] under
 // the frame's light_sampler: the light drawn, its pmf, and light_pick_pmf of
 // that light (what MIS computes when a BSDF ray finds it).
 nb::dict light_picks(PyScene &self, const In<uint8_t> &frame_bytes, const In<float> &x,
                      const In<float> &n, const In<float> &u) {
-  RenderSettings settings = parse_settings(frame_bytes, 1, 1, false, 0.0);
+  const FrameParams frame = light_frame(self.scene, frame_bytes);
   size_t count = u.size();
   if (x.size() != 3 * count || n.size() != 3 * count)
     throw nb::value_error("x and n must hold 3 floats per uniform");
-  const PreparedScene &s = self.scene;
-  const FrameParams frame = scene_frame(s, settings.frame);
-  const KernelGlobals kg = kernel_globals(s, frame);
-  std::vector<uint32_t> index(count);
-  std::vector<float> pmf(count), pmf_of_index(count);
+  std::vector<LightQuery> queries(count);
   for (size_t i = 0; i < count; ++i) {
-    vec3 xi(x.data()[3 * i], x.data()[3 * i + 1], x.data()[3 * i + 2]);
-    vec3 ni(n.data()[3 * i], n.data()[3 * i + 1], n.data()[3 * i + 2]);
-    LightPick pk =
-        frame.light_count ? light_pick(kg, xi, ni, u.data()[i]) : LightPick{FL_NO_LIGHT, 0.0f};
-    index[i] = pk.index;
-    pmf[i] = pk.pmf;
-    pmf_of_index[i] = pk.index == FL_NO_LIGHT ? 0.0f : light_pick_pmf(kg, pk.index, xi, ni);
+    queries[i] = point_query(x, n, i);
+    queries[i].v.x = u.data()[i];
   }
-  nb::dict out;
-  out["index"] = to_numpy(std::move(index), {count});
-  out["pmf"] = to_numpy(std::move(pmf), {count});
-  out["pmf_of_index"] = to_numpy(std::move(pmf_of_index), {count});
-  return out;
+  return light_records_dict(FL_LIGHT_OP_PICK,
+                            cpu_light_records(self.scene, frame, FL_LIGHT_OP_PICK, queries));
 }
 
 // light_pick_pmf of every light at each shading point x[i] with normal n[i],
 // (points, lights).
 nb::ndarray<nb::numpy, float> light_pmfs(PyScene &self, const In<uint8_t> &frame_bytes,
                                          const In<float> &x, const In<float> &n) {
-  RenderSettings settings = parse_settings(frame_bytes, 1, 1, false, 0.0);
+  const FrameParams frame = light_frame(self.scene, frame_bytes);
   size_t count = x.size() / 3;
   if (x.size() != 3 * count || n.size() != 3 * count)
     throw nb::value_error("x and n must hold 3 floats per point");
-  const PreparedScene &s = self.scene;
-  const FrameParams frame = scene_frame(s, settings.frame);
-  const KernelGlobals kg = kernel_globals(s, frame);
-  size_t lights = s.lights.size();
-  std::vector<float> out(count * lights);
+  size_t lights = self.scene.lights.size();
+  std::vector<LightQuery> queries(count * lights);
   for (size_t i = 0; i < count; ++i) {
-    vec3 xi(x.data()[3 * i], x.data()[3 * i + 1], x.data()[3 * i + 2]);
-    vec3 ni(n.data()[3 * i], n.data()[3 * i + 1], n.data()[3 * i + 2]);
-    for (size_t j = 0; j < lights; ++j)
-      out[i * lights + j] = light_pick_pmf(kg, uint32_t(j), xi, ni);
+    for (size_t j = 0; j < lights; ++j) {
+      queries[i * lights + j] = point_query(x, n, i);
+      queries[i * lights + j].light = uint32_t(j);
+    }
   }
+  std::vector<LightRecord> recs =
+      cpu_light_records(self.scene, frame, FL_LIGHT_OP_PICK_PMF, queries);
+  std::vector<float> out(recs.size());
+  for (size_t k = 0; k < recs.size(); ++k) out[k] = recs[k].pmf;
   return to_numpy(std::move(out), {count, lights});
 }
 
@@ -272,6 +328,9 @@ void bind_render(nb::module_ &m) {
       .def_prop_ro("build_seconds", [](const PyScene &s) { return s.scene.build_seconds; })
       .def("light_pmfs", &light_pmfs, nb::arg("frame"), nb::arg("x"), nb::arg("n"))
       .def("light_picks", &light_picks, nb::arg("frame"), nb::arg("x"), nb::arg("n"), nb::arg("u"))
+      .def("light_records", &light_records, nb::arg("frame"), nb::arg("op"), nb::arg("queries"))
+      .def("light_records_vulkan", &light_records_vulkan, nb::arg("device"), nb::arg("frame"),
+           nb::arg("op"), nb::arg("queries"), nb::arg("timeout_s"))
       .def("render", &render, nb::arg("frame"), nb::arg("samples"), nb::arg("threads"),
            nb::arg("want_passes"), nb::arg("update_interval"), nb::arg("time_limit"),
            nb::arg("adaptive_threshold"), nb::arg("adaptive_min_samples"), nb::arg("poll").none())
@@ -311,4 +370,25 @@ void bind_render(nb::module_ &m) {
   m.attr("MAX_BOUNCES") = FL_SAMPLER_MAX_BOUNCES;
   m.attr("SAMPLERS") = nb::make_tuple("sobol", "random");  // index = FL_SAMPLER_*
   m.attr("MAX_SAMPLE_RADIANCE") = FL_MAX_SAMPLE_RADIANCE;
+  // light_api.h's ops and query flags, layout.h's light types.
+  auto tags = [](std::initializer_list<std::pair<const char *, uint32_t>> entries) {
+    nb::dict d;
+    for (const auto &e : entries) d[e.first] = e.second;
+    return d;
+  };
+  m.attr("LIGHT_OPS") = tags({{"sample", FL_LIGHT_OP_SAMPLE},
+                              {"sample_one", FL_LIGHT_OP_SAMPLE_ONE},
+                              {"pick", FL_LIGHT_OP_PICK},
+                              {"pick_pmf", FL_LIGHT_OP_PICK_PMF},
+                              {"hit_one", FL_LIGHT_OP_HIT_ONE},
+                              {"intersect", FL_LIGHT_OP_INTERSECT},
+                              {"background", FL_LIGHT_OP_BACKGROUND}});
+  m.attr("LIGHT_QUERY_MIS") = FL_LIGHT_QUERY_MIS;
+  m.attr("LIGHT_QUERY_CAMERA") = FL_LIGHT_QUERY_CAMERA;
+  m.attr("LIGHT_TYPES") = tags({{"point", FL_LIGHT_POINT},
+                                {"sun", FL_LIGHT_SUN},
+                                {"area", FL_LIGHT_AREA},
+                                {"triangle", FL_LIGHT_TRIANGLE},
+                                {"world", FL_LIGHT_WORLD},
+                                {"env", FL_LIGHT_ENV}});
 }

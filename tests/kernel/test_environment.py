@@ -11,18 +11,10 @@ import fastlerp_kernel as fk
 import numpy as np
 import pytest
 from fastlerp_kernel.procedural import look_at, quad, uv_sphere
+from light_cases import env_pixels
 from stats import ALPHA, z_test_images
 
 N_CASES = 2
-
-
-def env_pixels(h=32, w=64):
-    """A dim sky-blue map with a small bright patch (4 x 4 texels) high in the sky."""
-    px = np.zeros((h, w, 4), np.float32)
-    px[..., :3] = [0.05, 0.07, 0.1]
-    px[..., 3] = 1
-    px[h - 8 : h - 4, 10:14, :3] = [40.0, 32.0, 25.0]
-    return px
 
 
 def env_scene(material, rotation=0.4, side=12):

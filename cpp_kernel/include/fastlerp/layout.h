@@ -11,7 +11,9 @@
  *
  * A shader that defines FL_RENDER_SHADER before including this file gets
  * the blocks of the path tracer (render.comp) declared, one that defines
- * FL_PARITY_SHADER those of the parity shader (parity.comp).
+ * FL_PARITY_SHADER those of the parity shader (parity.comp), one that
+ * defines FL_LIGHT_PARITY_SHADER the scene's buffers at the path tracer's
+ * bindings and those of the light parity shader (light_parity.comp).
  */
 #ifndef FASTLERP_LAYOUT_H
 #define FASTLERP_LAYOUT_H
@@ -99,6 +101,14 @@
 #define FL_PARITY_OP_PDF 2u      /* lobe_pdf(wo, inputs[i].dir, param) */
 #define FL_PARITY_OP_EVAL 3u     /* bsdf_ggx_eval(wo, inputs[i].dir, param) */
 #define FL_PARITY_OP_SAMPLER 4u  /* uniforms: sampler_group of (pixel, sample i, group block) */
+
+/* light_parity.comp (Vulkan tests): light_api.h's light_record over arrays of
+ * LightQuery, with the scene's buffers at the path tracer's bindings and
+ * these two after them; FL_BINDING_ACCUM, _COUNTERS and _CONVERGED are not
+ * read (bound to the queries). */
+#define FL_LIGHT_PARITY_BINDING_QUERIES 18 /* LightQuery[] */
+#define FL_LIGHT_PARITY_BINDING_RECORDS 19 /* LightRecord[] */
+#define FL_LIGHT_PARITY_BINDING_COUNT 20
 
 /* Every shared struct is one field list, X(S, type, name) per field: the
  * C++ and GLSL structs are declared from it (FL_DECLARE_STRUCT), and the C++
@@ -390,24 +400,70 @@ FL_DECLARE_STRUCT(ParityInput, FL_PARITY_INPUT_FIELDS)
   X(S, uint, reserved)
 FL_DECLARE_STRUCT(ParityRecord, FL_PARITY_RECORD_FIELDS)
 
+/* Push constants of one light_parity.comp dispatch: queries first <= i < end
+ * answered by light_record(op, ...) (FL_LIGHT_OP_*, light_api.h). */
+#define FL_LIGHT_PARITY_PUSH_FIELDS(X, S) \
+  X(S, uint, op) X(S, uint, first) X(S, uint, end) X(S, uint, reserved)
+FL_DECLARE_STRUCT(LightParityPush, FL_LIGHT_PARITY_PUSH_FIELDS)
+
+/* One question to the light functions (light_api.h): the shading point or
+ * ray origin x with shading normal n, `light` the light asked about (ops on
+ * one light), v the uniforms (sampling ops) or the unit ray direction (hit
+ * ops), tmax the ray's end, bsdf_pdf the density that drew the ray and
+ * flags FL_LIGHT_QUERY_* (light_intersect's use_mis and camera_ray). */
+#define FL_LIGHT_QUERY_FIELDS(X, S) \
+  X(S, vec3, x)                     \
+  X(S, uint, light)                 \
+  X(S, vec3, n)                     \
+  X(S, float, tmax)                 \
+  X(S, vec3, v)                     \
+  X(S, float, bsdf_pdf)             \
+  X(S, uint, flags)                 \
+  X(S, uint, reserved0)             \
+  X(S, uint, reserved1)             \
+  X(S, uint, reserved2)
+FL_DECLARE_STRUCT(LightQuery, FL_LIGHT_QUERY_FIELDS)
+
+/* The answer of light_record: a LightSample (wi, dist, radiance, pdf, valid,
+ * delta), a LightHit (dist = t, pdf, radiance) or a radiance, with the pick
+ * (index, pmf and light_pick_pmf of index); which fields an op fills:
+ * light_api.h. */
+#define FL_LIGHT_RECORD_FIELDS(X, S) \
+  X(S, vec3, wi)                     \
+  X(S, float, dist)                  \
+  X(S, vec3, radiance)               \
+  X(S, float, pdf)                   \
+  X(S, uint, valid)                  \
+  X(S, uint, delta)                  \
+  X(S, uint, index)                  \
+  X(S, float, pmf)                   \
+  X(S, float, pmf_of_index)          \
+  X(S, uint, reserved0)              \
+  X(S, uint, reserved1)              \
+  X(S, uint, reserved2)
+FL_DECLARE_STRUCT(LightRecord, FL_LIGHT_RECORD_FIELDS)
+
 /* Every shared struct, for the C++ checks and the Python descriptor. */
-#define FL_SHARED_STRUCTS(X)                   \
-  X(BvhNode, FL_BVH_NODE_FIELDS)               \
-  X(TriVerts, FL_TRI_VERTS_FIELDS)             \
-  X(TriNormals, FL_TRI_NORMALS_FIELDS)         \
-  X(TriUVs, FL_TRI_UVS_FIELDS)                 \
-  X(Material, FL_MATERIAL_FIELDS)              \
-  X(TextureRef, FL_TEXTURE_REF_FIELDS)         \
-  X(TextureImage, FL_TEXTURE_IMAGE_FIELDS)     \
-  X(Light, FL_LIGHT_FIELDS)                    \
-  X(FrameParams, FL_FRAME_FIELDS)              \
-  X(LightTreeNode, FL_LIGHT_TREE_NODE_FIELDS)  \
-  X(PixelAccum, FL_PIXEL_ACCUM_FIELDS)         \
-  X(RenderCounters, FL_RENDER_COUNTERS_FIELDS) \
-  X(RenderPush, FL_RENDER_PUSH_FIELDS)         \
-  X(ParityPush, FL_PARITY_PUSH_FIELDS)         \
-  X(ParityInput, FL_PARITY_INPUT_FIELDS)       \
-  X(ParityRecord, FL_PARITY_RECORD_FIELDS)
+#define FL_SHARED_STRUCTS(X)                      \
+  X(BvhNode, FL_BVH_NODE_FIELDS)                  \
+  X(TriVerts, FL_TRI_VERTS_FIELDS)                \
+  X(TriNormals, FL_TRI_NORMALS_FIELDS)            \
+  X(TriUVs, FL_TRI_UVS_FIELDS)                    \
+  X(Material, FL_MATERIAL_FIELDS)                 \
+  X(TextureRef, FL_TEXTURE_REF_FIELDS)            \
+  X(TextureImage, FL_TEXTURE_IMAGE_FIELDS)        \
+  X(Light, FL_LIGHT_FIELDS)                       \
+  X(FrameParams, FL_FRAME_FIELDS)                 \
+  X(LightTreeNode, FL_LIGHT_TREE_NODE_FIELDS)     \
+  X(PixelAccum, FL_PIXEL_ACCUM_FIELDS)            \
+  X(RenderCounters, FL_RENDER_COUNTERS_FIELDS)    \
+  X(RenderPush, FL_RENDER_PUSH_FIELDS)            \
+  X(ParityPush, FL_PARITY_PUSH_FIELDS)            \
+  X(ParityInput, FL_PARITY_INPUT_FIELDS)          \
+  X(ParityRecord, FL_PARITY_RECORD_FIELDS)        \
+  X(LightParityPush, FL_LIGHT_PARITY_PUSH_FIELDS) \
+  X(LightQuery, FL_LIGHT_QUERY_FIELDS)            \
+  X(LightRecord, FL_LIGHT_RECORD_FIELDS)
 
 FL_NAMESPACE_END
 
@@ -447,8 +503,7 @@ struct KernelGlobals {
 #define FL_FRAME frame
 #endif
 
-#if !defined(__cplusplus) && defined(FL_RENDER_SHADER)
-layout(push_constant, std430) uniform RenderPushBlock { RenderPush push; };
+#if !defined(__cplusplus) && (defined(FL_RENDER_SHADER) || defined(FL_LIGHT_PARITY_SHADER))
 layout(std430, set = 0, binding = FL_BINDING_NODES) restrict readonly buffer Nodes {
   BvhNode nodes[];
 };
@@ -492,6 +547,13 @@ layout(std430, set = 0, binding = FL_BINDING_TEXELS) restrict readonly buffer Te
 layout(std430, set = 0, binding = FL_BINDING_FRAME) restrict readonly buffer Frame {
   FrameParams frame;
 };
+layout(std430, set = 0, binding = FL_BINDING_MEASURED) restrict readonly buffer Measured {
+  float measured[];
+};
+#endif
+
+#if !defined(__cplusplus) && defined(FL_RENDER_SHADER)
+layout(push_constant, std430) uniform RenderPushBlock { RenderPush push; };
 layout(std430, set = 0, binding = FL_BINDING_ACCUM) restrict buffer Accum { PixelAccum accum[]; };
 layout(std430, set = 0, binding = FL_BINDING_COUNTERS) restrict buffer Counters {
   RenderCounters counters;
@@ -499,8 +561,15 @@ layout(std430, set = 0, binding = FL_BINDING_COUNTERS) restrict buffer Counters 
 layout(std430, set = 0, binding = FL_BINDING_CONVERGED) restrict readonly buffer Converged {
   uint converged[];
 };
-layout(std430, set = 0, binding = FL_BINDING_MEASURED) restrict readonly buffer Measured {
-  float measured[];
+#endif
+
+#if !defined(__cplusplus) && defined(FL_LIGHT_PARITY_SHADER)
+layout(push_constant, std430) uniform LightParityPushBlock { LightParityPush push; };
+layout(std430, set = 0, binding = FL_LIGHT_PARITY_BINDING_QUERIES) readonly buffer Queries {
+  LightQuery queries[];
+};
+layout(std430, set = 0, binding = FL_LIGHT_PARITY_BINDING_RECORDS) writeonly buffer Records {
+  LightRecord records[];
 };
 #endif
 

@@ -69,6 +69,21 @@ FL_FN LightHit light_hit_type(Light l, vec3 org, vec3 dir) {
   }
 }
 
+/* What a ray sees of light l of any type but ENV (tv: the triangle of a
+ * TRIANGLE light, hit from either side): light_hit_type, or the triangle's
+ * hit with its sampling pdf and the material's constant radiance. */
+FL_FN LightHit light_hit_one_type(Light l, TriVerts tv, vec3 org, vec3 dir) {
+  if (l.type != FL_LIGHT_TRIANGLE) return light_hit_type(l, org, dir);
+  LightHit h = light_hit_none();
+  Hit th = triangle_intersect(trace_ray_make(org, dir), tv, 0.0f, FL_FLT_MAX, 0u);
+  if (th.prim != FL_NO_HIT) {
+    h.t = th.t;
+    h.pdf = triangle_light_pdf(tv, org, dir, th.t);
+    h.radiance = l.radiance;
+  }
+  return h;
+}
+
 /* Emitted power, the weight of the power CDF; 0 for an infinite light, which
  * prepare_scene gives its share (the file comment). */
 FL_FN float light_power(Light l, TriVerts tv) {
@@ -166,20 +181,41 @@ FL_FN float light_pick_pmf(FL_KG_DECL uint i, vec3 x, vec3 n) {
 
 /* ---- what the integrator calls ------------------------------------------ */
 
+/* A direction toward light i of the scene from x, sampled with u; its pdf
+ * without the pick. */
+FL_FN LightSample light_sample_one(FL_KG_DECL uint i, vec3 x, vec2 u) {
+  Light l = FL_FETCH(lights, i);
+  TriVerts tv = FL_FETCH(tri_verts, l.type == FL_LIGHT_TRIANGLE ? l.index : 0u);
+  LightSample ls =
+      l.type == FL_LIGHT_ENV ? env_light_sample(FL_KG l, u) : light_sample_type(l, tv, x, u);
+  if (l.type == FL_LIGHT_TRIANGLE && ls.valid) /* a textured emission: its texel there */
+    ls.radiance = triangle_emission_at(FL_KG l.index, x + ls.wi * ls.dist, ls.radiance);
+  return ls;
+}
+
 /* NEE: a light picked with u.x and sampled with u.y, u.z from x, whose
  * shading normal is n. */
 FL_FN LightSample light_sample(FL_KG_DECL vec3 x, vec3 n, vec3 u) {
   LightPick pk = light_pick(FL_KG x, n, u.x);
   if (pk.index == FL_NO_LIGHT || !(pk.pmf > 0.0f)) return light_sample_none(n);
-  Light l = FL_FETCH(lights, pk.index);
-  TriVerts tv = FL_FETCH(tri_verts, l.type == FL_LIGHT_TRIANGLE ? l.index : 0u);
-  LightSample ls = l.type == FL_LIGHT_ENV ? env_light_sample(FL_KG l, vec2(u.y, u.z))
-                                          : light_sample_type(l, tv, x, vec2(u.y, u.z));
-  if (l.type == FL_LIGHT_TRIANGLE && ls.valid) /* a textured emission: its texel there */
-    ls.radiance = triangle_emission_at(FL_KG l.index, x + ls.wi * ls.dist, ls.radiance);
+  LightSample ls = light_sample_one(FL_KG pk.index, x, vec2(u.y, u.z));
   ls.pdf *= pk.pmf;
   ls.valid = ls.valid && ls.pdf > 0.0f && fl_luminance(ls.radiance) > 0.0f;
   return ls;
+}
+
+/* What a ray sees of light i of the scene: light_hit_one_type, or for an
+ * environment map (which reads the scene's buffers) its texel and pdf. */
+FL_FN LightHit light_hit_one(FL_KG_DECL uint i, vec3 org, vec3 dir) {
+  Light l = FL_FETCH(lights, i);
+  if (l.type != FL_LIGHT_ENV)
+    return light_hit_one_type(l, FL_FETCH(tri_verts, l.type == FL_LIGHT_TRIANGLE ? l.index : 0u),
+                              org, dir);
+  LightHit h;
+  h.t = FL_FLT_MAX;
+  h.radiance = env_light_radiance(FL_KG l, dir);
+  h.pdf = env_light_pdf(FL_KG l, dir);
+  return h;
 }
 
 /* Light of analytic light i along the ray, weighted as light_intersect's. */
@@ -237,14 +273,7 @@ FL_FN vec3 light_background(FL_KG_DECL vec3 org, vec3 dir, vec3 n, float bsdf_pd
     Light l = FL_FETCH(lights, i);
     bool world = l.type == FL_LIGHT_WORLD || l.type == FL_LIGHT_ENV;
     if (camera_ray && !world && (l.flags & FL_LIGHT_FLAG_CAMERA) == 0u) continue;
-    LightHit h;
-    if (l.type == FL_LIGHT_ENV) { /* reads the scene's buffers: light/env.h */
-      h.t = FL_FLT_MAX;
-      h.radiance = env_light_radiance(FL_KG l, dir);
-      h.pdf = env_light_pdf(FL_KG l, dir);
-    } else {
-      h = light_hit_type(l, org, dir);
-    }
+    LightHit h = light_hit_one(FL_KG i, org, dir);
     if (!(h.t > 0.0f)) continue;
     float w = use_mis ? fl_mis_power(bsdf_pdf, h.pdf * light_pick_pmf(FL_KG i, org, n)) : 1.0f;
     sum = sum + h.radiance * w;

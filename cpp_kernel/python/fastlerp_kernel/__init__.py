@@ -6,6 +6,8 @@ The public API, from its modules:
 - ``scene``: ``Scene`` and ``Mesh``, the scene description, with its file (``scene_file``);
 - ``render``: ``render`` and ``prepare``, their results and limits (``MAX_SAMPLES``);
 - ``vulkan``: the Vulkan backend (devices, backend names, the samplers on a device).
+- ``lights``: the kernel's light functions over arrays of queries (``light_records``), on
+  the CPU or a Vulkan device.
 - ``merl``: measured BRDFs in the MERL format (read, write, tabulate analytic ones),
   rendered by the ``measured`` material.
 
@@ -15,6 +17,7 @@ argument at fault; none returns NaN for valid input.
 
 from __future__ import annotations
 
+from .lights import light_records
 from .merge import merge_results
 from .packing import SAMPLERS
 from .render import (
@@ -49,6 +52,7 @@ __all__ = [
     "Mesh",
     "render",
     "merge_results",
+    "light_records",
     "prepare",
     "Prepared",
     "RenderResult",

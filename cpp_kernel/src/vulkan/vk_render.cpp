@@ -17,6 +17,9 @@ namespace {
 const uint32_t kRenderSpirv[] =
 #include "render.spv.inc"
     ;
+const uint32_t kLightParitySpirv[] =
+#include "light_parity.spv.inc"
+    ;
 
 static_assert(
     FL_BINDING_NODES == 0 && FL_BINDING_TRI_VERTS == 1 && FL_BINDING_TRI_NORMALS == 2 &&
@@ -30,6 +33,10 @@ static_assert(
     "counters, then the scene's light tree, triangle lights and textures, then the converged "
     "pixels, then the measured BRDFs (the scene's last buffer)");
 constexpr size_t kSceneBuffersBeforeFrame = 7;
+static_assert(FL_LIGHT_PARITY_BINDING_QUERIES == FL_RENDER_BINDING_COUNT &&
+                  FL_LIGHT_PARITY_BINDING_RECORDS == FL_RENDER_BINDING_COUNT + 1 &&
+                  FL_LIGHT_PARITY_BINDING_COUNT == FL_RENDER_BINDING_COUNT + 2,
+              "the light parity shader binds the path tracer's set, then queries and records");
 
 constexpr double kDispatchSeconds = 0.025;  // what a dispatch should take
 constexpr double kPollSeconds = 0.02;
@@ -131,6 +138,24 @@ std::shared_ptr<BufferSet> resident_scene(Device &dev, uint64_t key, const Prepa
   }
   dev.resident[key] = set;
   return set;
+}
+
+// The path tracer's bindings 0 .. FL_RENDER_BINDING_COUNT - 1: the scene's
+// buffers (resident_scene's order) with the frame, accumulators, counters and
+// converged pixels between them.
+std::vector<VkBuffer> render_bindings(const BufferSet &scene, VkBuffer frame, VkBuffer accum,
+                                      VkBuffer counters, VkBuffer converged) {
+  std::vector<VkBuffer> bindings;
+  const std::vector<Buffer> &parts = scene.buffers;
+  for (size_t i = 0; i < kSceneBuffersBeforeFrame; ++i) bindings.push_back(parts[i].buffer);
+  bindings.push_back(frame);
+  bindings.push_back(accum);
+  bindings.push_back(counters);
+  for (size_t i = kSceneBuffersBeforeFrame; i + 1 < parts.size(); ++i)
+    bindings.push_back(parts[i].buffer);
+  bindings.push_back(converged);
+  bindings.push_back(parts.back().buffer);
+  return bindings;
 }
 
 // Buffers of a render job, in job.buffers.
@@ -274,17 +299,10 @@ RenderStats render_on_device(uint32_t device, const PreparedScene &scene, uint64
     job->buffers.push_back(create_buffer(dev, mask_bytes, storage, true, "the converged pixels"));
     job->buffers.push_back(create_buffer(dev, mask_bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, false,
                                          "the converged pixels' staging buffer"));
-    std::vector<VkBuffer> bindings;
-    const std::vector<Buffer> &scene_parts = scene_buffers->buffers;
-    for (size_t i = 0; i < kSceneBuffersBeforeFrame; ++i) bindings.push_back(scene_parts[i].buffer);
-    bindings.push_back(job->buffers[kFrame].buffer);
-    bindings.push_back(job->buffers[kAccum].buffer);
-    bindings.push_back(job->buffers[kCounters].buffer);
-    for (size_t i = kSceneBuffersBeforeFrame; i + 1 < scene_parts.size(); ++i)
-      bindings.push_back(scene_parts[i].buffer);
-    bindings.push_back(job->buffers[kConverged].buffer);
-    bindings.push_back(scene_parts.back().buffer);
-    job_bind(*job, pipeline, bindings);
+    job_bind(
+        *job, pipeline,
+        render_bindings(*scene_buffers, job->buffers[kFrame].buffer, job->buffers[kAccum].buffer,
+                        job->buffers[kCounters].buffer, job->buffers[kConverged].buffer));
     std::memcpy(job->buffers[kUpload].mapped, &frame, sizeof frame);
     job_record(*job, nullptr);
     job_copy(*job, job->buffers[kUpload].buffer, job->buffers[kFrame].buffer, 0, 0, sizeof frame);
@@ -431,6 +449,53 @@ RenderStats render_on_device(uint32_t device, const PreparedScene &scene, uint64
   stats.seconds = now_seconds() - t_start;
   if (error) std::rethrow_exception(error);
   return stats;
+}
+
+std::vector<LightRecord> light_records_on_device(uint32_t device, const PreparedScene &scene,
+                                                 uint64_t scene_key, const FrameParams &frame,
+                                                 uint32_t op,
+                                                 const std::vector<LightQuery> &queries,
+                                                 double timeout_s) {
+  const uint32_t count = uint32_t(queries.size());
+  std::vector<LightRecord> out(count);
+  if (count == 0) return out;
+  return with_device(device, [&](Device &dev) {
+    const VkDeviceSize query_bytes = VkDeviceSize(count) * sizeof(LightQuery);
+    const VkDeviceSize record_bytes = VkDeviceSize(count) * sizeof(LightRecord);
+    std::shared_ptr<BufferSet> scene_buffers = resident_scene(dev, scene_key, scene, timeout_s);
+    const Pipeline &pipeline =
+        device_pipeline(dev, kLightParitySpirv, sizeof kLightParitySpirv,
+                        FL_LIGHT_PARITY_BINDING_COUNT, sizeof(LightParityPush));
+    auto job = std::make_unique<Job>(dev);
+    job->uses.push_back(scene_buffers);
+    std::memcpy(job_add_buffer(*job, sizeof(FrameParams), "the frame"), &frame, sizeof frame);
+    std::memcpy(job_add_buffer(*job, query_bytes, "the light queries"), queries.data(),
+                size_t(query_bytes));
+    job_add_buffer(*job, record_bytes, "the light records");
+    // The path tracer's accumulators, counters and converged pixels are not
+    // read by light_parity.comp: the queries stand in for them.
+    const VkBuffer query_buffer = job->buffers[1].buffer;
+    std::vector<VkBuffer> bindings = render_bindings(*scene_buffers, job->buffers[0].buffer,
+                                                     query_buffer, query_buffer, query_buffer);
+    bindings.push_back(query_buffer);
+    bindings.push_back(job->buffers[2].buffer);
+    job_bind(*job, pipeline, bindings);
+    job_record(*job, &pipeline);
+    const uint32_t per_dispatch =
+        std::min<uint32_t>(dev.info.max_compute_workgroup_count_x, 4096) * FL_PARITY_WORKGROUP_SIZE;
+    for (uint32_t first = 0; first < count;) {
+      const uint32_t n = std::min(count - first, per_dispatch);
+      LightParityPush push{op, first, first + n, 0};
+      job_dispatch(*job, pipeline, &push,
+                   (n + FL_PARITY_WORKGROUP_SIZE - 1) / FL_PARITY_WORKGROUP_SIZE);
+      first += n;
+    }
+    const bool cold = !pipeline.dispatched;
+    pipeline.dispatched = true;
+    job_submit_and_wait(job, cold ? std::max(timeout_s, kColdDispatchSeconds) : timeout_s);
+    std::memcpy(out.data(), job->buffers[2].mapped, size_t(record_bytes));
+    return out;
+  });
 }
 
 }  // namespace fastlerp::vk

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <vector>
 
 #include "../render.h"
 
@@ -22,5 +23,15 @@ RenderStats render_on_device(uint32_t device, const PreparedScene &scene, uint64
                              const RenderSettings &settings, double timeout_s, bool want_images,
                              Accumulation &acc,
                              const std::function<bool(const RenderStats &, bool)> &poll);
+
+// light_api.h's light_record(op, q) for each query, computed by
+// light_parity.comp on `device` over the scene's upload (`scene_key`, as
+// render_on_device's) with `frame` (from scene_frame); the queries of an op on
+// one light must name lights of the scene. Errors as render_on_device's.
+std::vector<LightRecord> light_records_on_device(uint32_t device, const PreparedScene &scene,
+                                                 uint64_t scene_key, const FrameParams &frame,
+                                                 uint32_t op,
+                                                 const std::vector<LightQuery> &queries,
+                                                 double timeout_s);
 
 }  // namespace fastlerp::vk
