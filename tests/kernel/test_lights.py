@@ -202,3 +202,40 @@ def test_a_constant_world_is_not_light_sampled():
     # the kernel orders infinite lights first: the world is light 0, the point light 1
     np.testing.assert_array_equal(pmfs[:, 0], 0.0)
     np.testing.assert_allclose(pmfs[:, 1], 1.0)
+
+
+# ---- the light API over a prepared scene (fastlerp_kernel.light_records) --------------
+
+
+def test_light_records_of_one_light_are_the_per_light_records():
+    case = next(c for c in lc.CASES if c.name == "rectangle_near")
+    prepared = fk.prepare(lc.scene(case))
+    rng = np.random.default_rng(13)
+    x = np.concatenate([rng.uniform(-1, 1, (64, 2)), np.zeros((64, 1))], axis=1)
+    u = rng.random((64, 3))
+    mine = fk.light_records(prepared, "sample_one", x, None, u, light=0)
+    theirs = _sample(case, x, u[:, :2])
+    assert mine.keys() == theirs.keys()
+    for key in mine:
+        np.testing.assert_array_equal(mine[key], theirs[key], err_msg=key)
+    hits = fk.light_records(prepared, "hit_one", x, None, mine["wi"], light=0)
+    np.testing.assert_array_equal(hits["pdf"], _hits(case, x, mine["wi"])["pdf"])
+
+
+def test_light_records_bad_input_raises_value_error():
+    prepared = fk.prepare(lc.scene(lc.CASES[0]))
+    x, u = np.zeros((4, 3)), np.full((4, 3), 0.5)
+    with pytest.raises(ValueError, match="op must be one of"):
+        fk.light_records(prepared, "shine", x, None, u)
+    with pytest.raises(ValueError, match="light must index the scene's 1 lights"):
+        fk.light_records(prepared, "sample_one", x, None, u, light=1)
+    with pytest.raises(ValueError, match=r"v: uniforms must lie in \[0, 1\)"):
+        fk.light_records(prepared, "sample", x, None, u + 1)
+    with pytest.raises(ValueError, match="v must have 4 rows like x"):
+        fk.light_records(prepared, "hit_one", x, None, u[:3])
+    with pytest.raises(ValueError, match="must have non-zero length"):
+        fk.light_records(prepared, "intersect", x, None, np.zeros((4, 3)))
+    with pytest.raises(ValueError, match="prepared must be a fastlerp_kernel.Prepared"):
+        fk.light_records(lc.scene(lc.CASES[0]), "sample", x, None, u)
+    with pytest.raises(ValueError, match="light_sampler must be one of"):
+        fk.light_records(prepared, "pick", x, None, u, light_sampler="bvh")
