@@ -360,6 +360,22 @@ bool adaptive_update(const AdaptiveSettings &a, const FrameParams &f, Accumulati
   return true;
 }
 
+namespace {
+
+// Adds radiance L to pixel i's sums of deviations from its shift, which the
+// pixel's first sample (`first`) sets (PixelAccum in layout.h).
+void accumulate_deviation(Accumulation &acc, size_t i, bool first, vec3 L) {
+  float *k = &acc.shift[3 * i];
+  if (first) k[0] = L.x, k[1] = L.y, k[2] = L.z;
+  const float d[3] = {L.x - k[0], L.y - k[1], L.z - k[2]};
+  for (int c = 0; c < 3; ++c) {
+    acc.sum_dev[3 * i + c] += d[c];
+    acc.sum_sq_dev[3 * i + c] += d[c] * d[c];
+  }
+}
+
+}  // namespace
+
 RenderStats render_progressive(const PreparedScene &scene, const RenderSettings &settings,
                                Accumulation &acc,
                                const std::function<bool(const RenderStats &, bool)> &poll) {
@@ -372,6 +388,9 @@ RenderStats render_progressive(const PreparedScene &scene, const RenderSettings 
   size_t pixels = size_t(W) * H;
   acc.sum.assign(4 * pixels, 0.0f);
   acc.sum_sq.assign(3 * pixels, 0.0f);
+  acc.shift.assign(3 * pixels, 0.0f);
+  acc.sum_dev.assign(3 * pixels, 0.0f);
+  acc.sum_sq_dev.assign(3 * pixels, 0.0f);
   acc.count.assign(pixels, 0);
   if (settings.want_passes) {
     acc.albedo.assign(3 * pixels, 0.0f);
@@ -416,6 +435,7 @@ RenderStats render_progressive(const PreparedScene &scene, const RenderSettings 
           sum[0] += L.x, sum[1] += L.y, sum[2] += L.z, sum[3] += ps.alpha;
           float *sq = &acc.sum_sq[3 * i];
           sq[0] += L.x * L.x, sq[1] += L.y * L.y, sq[2] += L.z * L.z;
+          accumulate_deviation(acc, i, s == s_begin && acc.count[i] == 0, L);
           if (adaptive && sample_is_class_a(frame.first_sample + s)) {
             float *half = &acc.sum_class_a[3 * i];
             half[0] += L.x, half[1] += L.y, half[2] += L.z;

@@ -93,11 +93,14 @@ struct RenderSettings {
 // Per-pixel accumulation over the full frame (row 0 at the top).
 struct Accumulation {
   uint32_t width = 0, height = 0;
-  std::vector<float> sum;     // 4 per pixel: rgb, alpha
-  std::vector<float> sum_sq;  // 3 per pixel
-  std::vector<float> albedo;  // 3 per pixel (sums)
-  std::vector<float> normal;  // 3 per pixel (sums)
-  std::vector<float> depth;   // 1 per pixel (nearest)
+  std::vector<float> sum;         // 4 per pixel: rgb, alpha
+  std::vector<float> sum_sq;      // 3 per pixel
+  std::vector<float> shift;       // 3 per pixel: the pixel's first radiance K of the render
+  std::vector<float> sum_dev;     // 3 per pixel: sum of L - K
+  std::vector<float> sum_sq_dev;  // 3 per pixel: sum of (L - K)^2
+  std::vector<float> albedo;      // 3 per pixel (sums)
+  std::vector<float> normal;      // 3 per pixel (sums)
+  std::vector<float> depth;       // 1 per pixel (nearest)
   std::vector<uint32_t> count;
   std::vector<float> sum_class_a;  // 3 per pixel: class-A samples' radiance (adaptive only)
   std::vector<uint8_t> converged;  // 1 per pixel: stopped by adaptive sampling

@@ -133,6 +133,9 @@ nb::dict result_dict(Accumulation &acc, const RenderStats &stats, bool want_pass
   size_t H = acc.height, W = acc.width;
   out["sum"] = to_numpy(std::move(acc.sum), {H, W, 4});
   out["sum_sq"] = to_numpy(std::move(acc.sum_sq), {H, W, 3});
+  out["shift"] = to_numpy(std::move(acc.shift), {H, W, 3});
+  out["sum_dev"] = to_numpy(std::move(acc.sum_dev), {H, W, 3});
+  out["sum_sq_dev"] = to_numpy(std::move(acc.sum_sq_dev), {H, W, 3});
   out["count"] = to_numpy(std::move(acc.count), {H, W});
   if (want_passes) {
     out["albedo_sum"] = to_numpy(std::move(acc.albedo), {H, W, 3});

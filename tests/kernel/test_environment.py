@@ -53,8 +53,10 @@ def test_env_nee_and_bsdf_sampling_agree_and_nee_has_less_variance(material):
     ratio = bsdf.variance.mean() / nee.variance.mean()
     assert ratio > 4.0, f"NEE variance only {ratio:.2f}x lower than BSDF sampling"
     # Per pixel, the median ratio: 99 (diffuse) and 114 (glossy) with the table of the
-    # lookup's half-texel means, 20 and 21 with texel values (fireflies beside the patch).
-    lit = bsdf.variance > 0
+    # lookup's half-texel means, 20 and 21 with texel values (fireflies beside the patch);
+    # 89 (diffuse) once the variance is summed about each pixel's first sample. Pixels
+    # with noise only: the sky's is float32 rounding (sum_sq - sum^2 / n read ~5e-6).
+    lit = bsdf.variance > 1e-8 * bsdf.combined[..., :3] ** 2
     median = np.median(bsdf.variance[lit] / np.maximum(nee.variance[lit], 1e-30))
     assert median > 50.0, f"NEE variance only {median:.1f}x lower in the median pixel"
 

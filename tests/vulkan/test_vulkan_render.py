@@ -410,3 +410,18 @@ def test_principled_layers_and_multiscatter_ggx_render_on_vulkan_as_on_the_cpu(v
     scene = lit_sphere_scene({"type": "mix", "factor": 0.5, "a": principled, "b": others}, "area")
     cpu = _assert_backends_agree(fk.prepare(scene), vk_backend, 1024, 3, "the Principled layers")
     assert cpu.combined[..., :3].mean() > 1e-3
+
+
+def test_variance_of_a_bright_pixel_on_vulkan_is_its_noise_variance(vk_backend):
+    """tests/kernel/test_variance_of_bright_pixels.py on Vulkan: the slots' shifted sums,
+    re-centred when summed, keep a bright pixel's tiny variance, and the CPU's."""
+    from kernel.test_variance_of_bright_pixels import (
+        assert_variance_does_not_depend_on_the_offset,
+        edge_scene,
+    )
+
+    assert_variance_does_not_depend_on_the_offset(vk_backend)
+    kw = {"samples": 64, "max_bounces": 0, "seed": 3}
+    gpu = fk.render(edge_scene(1000.0), backend=vk_backend, **kw)
+    cpu = fk.render(edge_scene(1000.0), **kw)
+    np.testing.assert_allclose(gpu.variance, cpu.variance, rtol=1e-4)

@@ -327,9 +327,13 @@ FL_DECLARE_STRUCT(LightTreeNode, FL_LIGHT_TREE_NODE_FIELDS)
 
 /* One accumulator of render.comp: the sums over the samples of one pixel
  * that fall in one slot (sample s goes to slot s % RenderPush.slots), as
- * render.cpp accumulates them: sum = radiance rgb and alpha; depth is the
- * nearest, valid once count > 0; sum_class_a the radiance of the samples of
- * adaptive sampling's half (integrator.h). */
+ * render.cpp accumulates them: sum = radiance rgb and alpha, sum_sq of the
+ * squared radiance; depth is the nearest, valid once count > 0; sum_class_a
+ * the radiance of the samples of adaptive sampling's half (integrator.h);
+ * shift = the slot's first radiance K, sum_dev and sum_sq_dev the sums of
+ * L - K and (L - K)^2, which do not cancel in float32 for a bright pixel of
+ * little noise as sum_sq - sum^2 / n does (Chan, Golub and LeVeque 1983;
+ * render.py takes the better conditioned of the two per channel). */
 #define FL_PIXEL_ACCUM_FIELDS(X, S) \
   X(S, vec4, sum)                   \
   X(S, vec3, sum_sq)                \
@@ -339,7 +343,13 @@ FL_DECLARE_STRUCT(LightTreeNode, FL_LIGHT_TREE_NODE_FIELDS)
   X(S, vec3, normal)                \
   X(S, uint, reserved)              \
   X(S, vec3, sum_class_a)           \
-  X(S, uint, reserved_a)
+  X(S, uint, reserved_a)            \
+  X(S, vec3, shift)                 \
+  X(S, uint, reserved_s)            \
+  X(S, vec3, sum_dev)               \
+  X(S, uint, reserved_d)            \
+  X(S, vec3, sum_sq_dev)            \
+  X(S, uint, reserved_q)
 FL_DECLARE_STRUCT(PixelAccum, FL_PIXEL_ACCUM_FIELDS)
 
 /* Totals of a render on the device: rays traced (a 64-bit count in two

@@ -87,6 +87,24 @@ class RenderResult:
         return self.rays / self.seconds if self.seconds > 0 else 0.0
 
 
+def _mean_and_variance(raw: dict, n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each pixel's mean RGBA and sample variance from the kernel's sums (PixelAccum in
+    layout.h): about its first sample K where K lies in [0, 2 mean], where the float32
+    rounding of those sums, n u E[(L - K)^2], is at most that of the plain sums, n u E[L^2]
+    (a bright pixel of little noise: sum_sq - sum^2 / n cancels, and sum / n carries the
+    rounding of a sum ~ n L), else from the plain sums. In double: a square of samples up
+    to MAX_SAMPLE_RADIANCE passes the float32 range."""
+    denom = np.maximum(n - 1, 1)
+    mean = (raw["sum"] / n.astype(np.float32)).astype(np.float64)  # as before the shift
+    total = raw["sum"][..., :3].astype(np.float64)
+    plain = (raw["sum_sq"] - total * (total / n)) / denom
+    dev = raw["sum_dev"].astype(np.float64)
+    shifted = (raw["sum_sq_dev"] - dev * (dev / n)) / denom
+    about_k = np.abs(mean[..., :3] - raw["shift"]) <= np.abs(mean[..., :3])
+    mean[..., :3] = np.where(about_k, raw["shift"] + dev / n, mean[..., :3])
+    return mean, np.where(about_k, shifted, plain)
+
+
 @dataclass
 class Prepared:
     """A packed scene with its BVH, ready for repeated renders."""
@@ -315,13 +333,10 @@ def render(
         )
     count = raw["count"]
     n = np.maximum(count, 1).astype(np.float32)[..., None]
-    combined = raw["sum"] / n
-    # In double: sum * mean of samples up to MAX_SAMPLE_RADIANCE passes the float32 range.
-    n64 = n.astype(np.float64)
-    total = raw["sum"][..., :3].astype(np.float64)
-    var = (raw["sum_sq"] - total * (total / n64)) / np.maximum(n64 - 1, 1)
+    mean, var = _mean_and_variance(raw, n.astype(np.float64))
+    combined = mean.astype(np.float32)
     result = RenderResult(
-        combined=combined.astype(np.float32),
+        combined=combined,
         variance=np.maximum(var, 0).astype(np.float32),
         count=count,
         samples=int(raw["samples_done"]),

@@ -40,6 +40,10 @@ void main() {
       L = film_radiance(L);
       a.sum += vec4(L, ps.alpha);
       a.sum_sq += L * L;
+      if (a.count == 0u) a.shift = L;
+      vec3 dev = L - a.shift;
+      a.sum_dev += dev;
+      a.sum_sq_dev += dev * dev;
       if (sample_is_class_a(frame.first_sample + s)) a.sum_class_a += L;
       a.albedo += ps.albedo;
       a.normal += ps.normal;

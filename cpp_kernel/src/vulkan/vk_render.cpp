@@ -173,6 +173,22 @@ Job &render_job(Device &dev, uint64_t generation, uint64_t id) {
   return *it->second;
 }
 
+// Adds slot a's sums of deviations from its shift to the pixel's (shift k,
+// sum_dev d, sum_sq_dev q), taking a's shift for the pixel's when `first`:
+// with delta = K_a - k, the sums of L - k over a's samples are d_a + n delta
+// and q_a + 2 delta d_a + n delta^2 (in double, rounded once).
+void add_deviations(const PixelAccum &a, bool first, float *k, float *d, float *q) {
+  const float ka[3] = {a.shift.x, a.shift.y, a.shift.z};
+  const float da[3] = {a.sum_dev.x, a.sum_dev.y, a.sum_dev.z};
+  const float qa[3] = {a.sum_sq_dev.x, a.sum_sq_dev.y, a.sum_sq_dev.z};
+  for (int c = 0; c < 3; ++c) {
+    if (first) k[c] = ka[c];
+    const double delta = double(ka[c]) - double(k[c]), n = double(a.count);
+    d[c] = float(double(d[c]) + double(da[c]) + n * delta);
+    q[c] = float(double(q[c]) + double(qa[c]) + 2.0 * delta * double(da[c]) + n * delta * delta);
+  }
+}
+
 // Sums the slots of the read-back accumulators into the frame's pixels; with
 // `adaptive`, their class-A sums into acc.sum_class_a too.
 void read_accumulation(const PixelAccum *slots_data, uint32_t slots, const FrameParams &f,
@@ -182,6 +198,9 @@ void read_accumulation(const PixelAccum *slots_data, uint32_t slots, const Frame
   acc.height = f.height;
   acc.sum.assign(4 * pixels, 0.0f);
   acc.sum_sq.assign(3 * pixels, 0.0f);
+  acc.shift.assign(3 * pixels, 0.0f);
+  acc.sum_dev.assign(3 * pixels, 0.0f);
+  acc.sum_sq_dev.assign(3 * pixels, 0.0f);
   acc.count.assign(pixels, 0);
   if (want_passes) {
     acc.albedo.assign(3 * pixels, 0.0f);
@@ -199,6 +218,9 @@ void read_accumulation(const PixelAccum *slots_data, uint32_t slots, const Frame
         sum[0] += a.sum.x, sum[1] += a.sum.y, sum[2] += a.sum.z, sum[3] += a.sum.w;
         float *sq = &acc.sum_sq[3 * i];
         sq[0] += a.sum_sq.x, sq[1] += a.sum_sq.y, sq[2] += a.sum_sq.z;
+        if (a.count > 0)
+          add_deviations(a, acc.count[i] == 0, &acc.shift[3 * i], &acc.sum_dev[3 * i],
+                         &acc.sum_sq_dev[3 * i]);
         acc.count[i] += a.count;
         if (adaptive) {
           float *half = &acc.sum_class_a[3 * i];
