@@ -3,7 +3,7 @@
 #   make bench  prints the benchmarks' figures
 #   make extension  builds the Blender extension zip into build/extension/
 #   make demo   renders the demo scene to out/demo.png and out/demo.exr
-#   make calibrate       refits the node's Cycles proxy in lobe space (python -m bench.calibrate --lobe-space --write, ~5 min)
+#   make calibrate       refits the node's Cycles proxy in lobe space (python -m bench.calibrate --lobe-space --write, ~30 min on the 2-vCPU VM, loaded)
 #   make bench-standard  the nine-material benchmark against Cycles (python -m bench.standard, ~30 min)
 #   make bench-many-lights  light tree, power CDF and Cycles on 120 lights (python -m bench.many_lights, ~3 min)
 #   make bench-clean     adaptive sampling and the Quality presets (python -m bench.clean_image, ~5 min)
@@ -20,9 +20,11 @@ PY := $(VENV)/bin/python
 STAMPS := build/stamps
 WHEELS := build/wheels
 
-# What the kernel needs now and with the Vulkan backend; Chromium for the report's browser test.
+# What the kernel needs now and with the Vulkan backend; Chromium for the report's browser test;
+# the OpenGL that bpy links and EEVEE draws with headless (glvnd's EGL, Mesa's EGL and llvmpipe).
 APT_PACKAGES := build-essential cmake ninja-build python3-venv python3-dev \
-	libvulkan-dev mesa-vulkan-drivers glslc chromium
+	libvulkan-dev mesa-vulkan-drivers glslc chromium \
+	libgl1 libegl1 libegl-mesa0 libgl1-mesa-dri
 
 KERNEL_SOURCES := $(shell find cpp_kernel -type f -not -path '*/__pycache__/*' 2>/dev/null)
 CPP_FILES := $(shell find cpp_kernel -type f \( -name '*.h' -o -name '*.cpp' -o -name '*.comp' -o -name '*.glsl' \) 2>/dev/null)
