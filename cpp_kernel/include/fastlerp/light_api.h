@@ -77,7 +77,8 @@ FL_FN LightRecord light_record_set_pick(FL_KG_DECL LightRecord r, vec3 x, vec3 n
  * the scene for the ops on one light. */
 FL_FN LightRecord light_record(FL_KG_DECL uint op, LightQuery q) {
   LightRecord r = light_record_none();
-  bool mis = (q.flags & FL_LIGHT_QUERY_MIS) != 0u;
+  /* the path's own BSDF ray: every source at share 1, one light sampling never draws at 1 */
+  BsdfRayMis mis = bsdf_ray_mis(q.bsdf_pdf, 1.0f, 1.0f, (q.flags & FL_LIGHT_QUERY_MIS) != 0u);
   bool camera = (q.flags & FL_LIGHT_QUERY_CAMERA) != 0u;
   switch (op) {
     case FL_LIGHT_OP_SAMPLE:
@@ -101,10 +102,10 @@ FL_FN LightRecord light_record(FL_KG_DECL uint op, LightQuery q) {
       r = light_record_set_hit(r, light_hit_one(FL_KG q.light, q.x, q.v));
       break;
     case FL_LIGHT_OP_INTERSECT:
-      r.radiance = light_intersect(FL_KG q.x, q.v, q.n, q.tmax, q.bsdf_pdf, mis, camera);
+      r.radiance = light_intersect(FL_KG q.x, q.v, q.n, q.tmax, mis, camera);
       break;
     default:
-      r.radiance = light_background(FL_KG q.x, q.v, q.n, q.bsdf_pdf, mis, camera);
+      r.radiance = light_background(FL_KG q.x, q.v, q.n, mis, camera);
       break;
   }
   return r;
