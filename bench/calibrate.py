@@ -353,10 +353,11 @@ UNUSED = {"DIFFUSE_SLOPE": 0.0, "GLOSSY_2": 0.0, "GLOSSY_2_SLOPE": 0.0, "BEND": 
 
 
 def clipped(params: dict, floor: float = 0.0) -> dict:
-    """The parameters held to their PARAMETERS ranges, the roughnesses to at least ``floor``."""
+    """The parameters held to their PARAMETERS ranges, the roughnesses to at least ``floor``;
+    those the image fit does not fit (the bends, UNUSED) pass unchanged."""
     low = {"ROUGHNESS": floor, "ROUGHNESS_2": floor}
     return {k: min(max(float(v), PARAMETERS[k][0], low.get(k, 0.0)), PARAMETERS[k][1])
-            for k, v in params.items()}  # fmt: skip
+            if k in PARAMETERS else float(v) for k, v in params.items()}  # fmt: skip
 
 
 def roughness_floor(s: float) -> float:
