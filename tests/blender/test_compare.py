@@ -51,7 +51,10 @@ def fast_lerp_cli(*args, timeout=240):
 
 
 def log_log_time(seconds, noise, target):
-    """Independent of the add-on: the time at ``target`` noise between bracketing points."""
+    """Independent of the add-on: the time at ``target`` noise between bracketing points of the
+    trade curve in order of time (at a few milliseconds a render, a larger count may finish
+    sooner than a smaller one)."""
+    seconds, noise = zip(*sorted(zip(seconds, noise, strict=True)), strict=True)
     for i in range(len(seconds) - 1):
         lo, hi = sorted((noise[i], noise[i + 1]))
         if lo <= target <= hi and noise[i] != noise[i + 1]:
