@@ -21,17 +21,23 @@ CASES = [(m, li) for m in SPHERE_MATERIALS for li in LIT_LIGHTS]
 PROBED = ("lerp_0.5", "lerp_0.95")  # lobes that draw extra BSDF samples of direct light
 
 
-@pytest.mark.parametrize("material,lights", CASES)
-def test_paper_and_nee_modes_converge_to_the_same_image(material, lights):
-    prepared = fk.prepare(lit_sphere_scene(SPHERE_MATERIALS[material], lights))
+def paper_and_nee(prepared, alpha: float):
+    """Renders ``prepared`` in both modes (independent seeds), asserts they agree per pixel at
+    ``alpha``, and returns the paper-mode render."""
     a = fk.render(prepared, samples=16384, max_bounces=6, mode="paper", seed=1)
     b = fk.render(prepared, samples=1024, max_bounces=6, mode="nee", seed=2)
     res = z_test_images(
         a.combined[..., :3], a.variance, a.count[..., None],
-        b.combined[..., :3], b.variance, b.count[..., None],
-        alpha=ALPHA / len(CASES),
+        b.combined[..., :3], b.variance, b.count[..., None], alpha=alpha,
     )  # fmt: skip
     assert res.passed, f"paper and nee differ: {res.summary()}"
+    return a
+
+
+@pytest.mark.parametrize("material,lights", CASES)
+def test_paper_and_nee_modes_converge_to_the_same_image(material, lights):
+    prepared = fk.prepare(lit_sphere_scene(SPHERE_MATERIALS[material], lights))
+    a = paper_and_nee(prepared, ALPHA / len(CASES))
     assert a.combined[..., :3].mean() > 1e-3, "the scene must be lit"
 
 
@@ -53,11 +59,4 @@ def env_and_emitter_scene(material: dict):
 @pytest.mark.parametrize("material", PROBED)
 def test_modes_agree_with_an_environment_map_and_an_emissive_mesh(material):
     prepared = fk.prepare(env_and_emitter_scene(SPHERE_MATERIALS[material]))
-    a = fk.render(prepared, samples=16384, max_bounces=6, mode="paper", seed=1)
-    b = fk.render(prepared, samples=1024, max_bounces=6, mode="nee", seed=2)
-    res = z_test_images(
-        a.combined[..., :3], a.variance, a.count[..., None],
-        b.combined[..., :3], b.variance, b.count[..., None],
-        alpha=ALPHA / len(PROBED),
-    )  # fmt: skip
-    assert res.passed, f"paper and nee differ: {res.summary()}"
+    paper_and_nee(prepared, ALPHA / len(PROBED))
