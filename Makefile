@@ -97,6 +97,7 @@ bench: setup
 	HOME=$$(mktemp -d) $(PY) -m bench.export
 
 calibrate: setup
+	HOME=$$(mktemp -d) $(PY) -m bench.calibrate --caps --write
 	HOME=$$(mktemp -d) $(PY) -m bench.calibrate --lobe-space --write
 
 bench-standard: setup

@@ -1,32 +1,45 @@
-"""The Cycles/EEVEE proxy of the Fast Lerp node: a few lobes whose weights follow the incidence.
+"""The Cycles and EEVEE proxies of the Fast Lerp node: a few lobes that follow the incidence.
 
-Cycles and EEVEE render a Fast Lerp material with colour C and smoothness s, at a
-shading point seen at cos(theta_o) = mu = N . Incoming, as
+Cycles renders a Fast Lerp material with colour C and smoothness s, at a shading point
+seen at cos(theta_o) = mu = N . Incoming, x = 1 - mu, as the cap proxy (CapTable):
 
-    m  = clamp(DIFFUSE_MIX(s) + DIFFUSE_SLOPE(s) (1 - mu), 0, 1)
-    g  = clamp(GLOSSY_2(s) + GLOSSY_2_SLOPE(s) (1 - mu), 0, 1)
-    k1 = clamp(BEND(s) + BEND_SLOPE(s) (1 - mu), 0, 1), k2 the same of BEND_2, BEND_2_SLOPE
+    m   = clamp(DIFFUSE_MIX(s) + DIFFUSE_SLOPE(s) x, 0, 1),  M = MIRROR(s)
+    A_i = clamp(CAP_i_SIZE(s) + CAP_i_SIZE_SLOPE(s) x, CAP_MIN_SIZE, 1),  rho_i = CAP_i_RAMP(s)
+    k_i = clamp(CAP_i_BEND(s) + CAP_i_BEND_SLOPE(s) x, 0, 1),  N_i = normalize(N + k_i Incoming)
+    BSDF = m Diffuse(C) + (1 - m) [M Glossy(C, roughness 0)
+           + (1 - M) sum_i CAP_i_SHARE(s) cap_gain(A_i, rho_i)
+                           Toon glossy(C, N_i, Size A_i (1 - rho_i), Smooth A_i rho_i)]
+
+four toon caps (the shares sum to 1; cap_gain scales each to albedo 1 above its normal;
+why caps, bench/cap_fit.py). EEVEE renders a Toon BSDF as a Diffuse BSDF, so it renders
+the GGX proxy (ProxyTable) instead:
+
+    m  = clamp(DIFFUSE_MIX(s) + DIFFUSE_SLOPE(s) x, 0, 1)
+    g  = clamp(GLOSSY_2(s) + GLOSSY_2_SLOPE(s) x, 0, 1)
+    k1 = clamp(BEND(s) + BEND_SLOPE(s) x, 0, 1), k2 the same of BEND_2, BEND_2_SLOPE
     N1 = normalize(N + k1 Incoming), N2 = normalize(N + k2 Incoming)
     BSDF = m Diffuse(C) + (1 - m) [(1 - g) GGX_ms(C, ROUGHNESS(s), N1)
                                    + g GGX_ms(C, ROUGHNESS_2(s), N2)]
 
-(GGX_ms: the Glossy BSDF, Multiscatter GGX, with its Normal input), every column
-piecewise linear in s between the knots of ``calibration_table``, which
-bench/calibrate.py fits (README, "Calibration"). The lerp lobe leans toward the normal
-at oblique incidence where a microfacet lobe leans toward the horizon: a glossy lobe
-about a normal bent toward the viewer turns its mirror direction from the reflection of
-Incoming toward N (bench/lobe_fit.py). Exact at s = 0 (m = 1) and s = 1 (r = 0,
-m = g = 0, no bend).
-No bpy here: nodes.py builds the node tree from ``TABLE``, osl/fast_lerp.osl carries
-the same columns.
+(GGX_ms: the Glossy BSDF, Multiscatter GGX, with its Normal input). A normal bent toward
+the viewer turns a lobe's mirror direction from the reflection of Incoming toward N, as
+the lerp lobe leans toward the normal at oblique incidence (bench/lobe_fit.py). Every
+column is piecewise linear in s between the knots of ``calibration_cap_table`` and
+``calibration_table``, which bench/calibrate.py fits (README, "Calibration"). Both are
+exact at s = 0 (m = 1) and s = 1 (a mirror: M = 1; r = 0, m = g = 0, no bend).
+No bpy here: nodes.py builds the node tree from ``CAP_TABLE`` and ``TABLE``,
+osl/fast_lerp.osl carries CAP_TABLE's columns.
 """
 
 from __future__ import annotations
 
 import bisect
 import hashlib
+import math
 
-from . import calibration_table
+import numpy as np
+
+from . import calibration_cap_table, calibration_table
 
 # Column name: (what it is, whether it must lie in [0, 1]).
 COLUMNS = {
@@ -122,10 +135,96 @@ class ProxyTable:
         ]
 
 
+CAP_COUNT = 4
+CAP_MIN_SIZE = 0.004  # no cap narrower than 0.36 degrees (and cap_gain stays defined)
+CAP_COLUMNS = {
+    "DIFFUSE_MIX": "diffuse weight at normal incidence",
+    "DIFFUSE_SLOPE": "change of the diffuse weight per unit of 1 - mu",
+    "MIRROR": "weight of the ideal mirror in the glossy part (1 at s = 1 only)",
+    **{
+        f"CAP_{i}_{key}": f"cap {i}: {what}"
+        for i in range(1, CAP_COUNT + 1)
+        for key, what in (
+            ("SHARE", "share of the glossy weight (the shares sum to 1)"),
+            ("SIZE", "outer angle / 90 degrees at normal incidence"),
+            ("SIZE_SLOPE", "change of that per unit of 1 - mu"),
+            ("BEND", "bend k of its normal, normalize(N + k Incoming), at normal incidence"),
+            ("BEND_SLOPE", "change of that bend per unit of 1 - mu"),
+            ("RAMP", "share of the outer angle over which the intensity falls linearly to 0"),
+        )
+    },
+}
+CAP_SLOPES = tuple(name for name in CAP_COLUMNS if name.endswith("_SLOPE"))
+
+
+def clamp_line(a, b, x):
+    """clamp(a + b x, 0, 1) elementwise: the proxies' weights, bends and sizes along x = 1 - mu."""
+    return np.clip(a + b * np.asarray(x, dtype=float), 0.0, 1.0)
+
+
+def cap_gain(size: float, ramp: float) -> float:
+    """1 / albedo of Cycles' toon cap of outer angle A = size * pi / 2 whose last ``ramp`` of A
+    falls linearly (before its horizon clips it): (1 - cos A) / (1 - cos(A_m) sinc(y)), with
+    y = A ramp / 2 and A_m = A - y, written without cancellation (1 - sinc y by its series)."""
+    outer = min(max(float(size), 0.0), 1.0) * math.pi / 2.0
+    y = outer * min(max(float(ramp), 0.0), 1.0) / 2.0
+    middle = outer - y
+    y2 = y * y
+    one_minus_sinc = y2 * (1.0 / 6.0 - y2 * (1.0 / 120.0 - y2 / 5040.0))
+    den = 2.0 * math.sin(middle / 2.0) ** 2 + math.cos(middle) * one_minus_sinc
+    num = 2.0 * math.sin(outer / 2.0) ** 2
+    return num / den
+
+
+class CapTable:
+    """The knots and CAP_COLUMNS of the Cycles proxy; evaluates its lobes at (s, mu)."""
+
+    def __init__(self, knots, columns: dict):
+        missing = set(CAP_COLUMNS) - set(columns)
+        if missing:
+            raise ValueError(f"a cap proxy table needs the columns {sorted(missing)}")
+        self.knots = tuple(float(k) for k in knots)
+        self.columns = {name: tuple(float(v) for v in columns[name]) for name in CAP_COLUMNS}
+        check_table(self.knots, *self.columns.values(),
+                    bounded=[n not in CAP_SLOPES for n in CAP_COLUMNS])  # fmt: skip
+        for j, s in enumerate(self.knots):
+            total = sum(self.columns[f"CAP_{i}_SHARE"][j] for i in range(1, CAP_COUNT + 1))
+            if abs(total - 1.0) > 1e-3:
+                raise ValueError(f"the cap shares at s = {s:g} sum to {total:.4f}, not 1")
+        text = repr((self.knots, tuple(self.columns.values())))
+        self.version = hashlib.sha1(text.encode()).hexdigest()[:8]
+
+    @classmethod
+    def from_module(cls, module) -> CapTable:
+        return cls(module.SMOOTHNESS, {name: getattr(module, name) for name in CAP_COLUMNS})
+
+    def value(self, name: str, s: float) -> float:
+        return piecewise_linear(self.knots, self.columns[name], s)
+
+    def line(self, name: str, slope: str, s: float, mu: float) -> float:
+        """clamp(name(s) + slope(s) (1 - mu))."""
+        x = 1.0 - _unit(mu)
+        return _unit(self.value(name, s) + self.value(slope, s) * x)
+
+    def terms(self, s: float, mu: float):
+        """[(weight, 'diffuse' | 'mirror' | 'cap', (size, ramp, bend) or None)] at (s, mu);
+        a cap's weight includes cap_gain."""
+        m, mirror = self.line("DIFFUSE_MIX", "DIFFUSE_SLOPE", s, mu), self.value("MIRROR", s)
+        out = [(m, "diffuse", None), ((1.0 - m) * mirror, "mirror", None)]
+        for i in range(1, CAP_COUNT + 1):
+            size = max(self.line(f"CAP_{i}_SIZE", f"CAP_{i}_SIZE_SLOPE", s, mu), CAP_MIN_SIZE)
+            ramp = self.value(f"CAP_{i}_RAMP", s)
+            share = (1.0 - m) * (1.0 - mirror) * self.value(f"CAP_{i}_SHARE", s)
+            out.append((share * cap_gain(size, ramp), "cap",
+                        (size, ramp, self.line(f"CAP_{i}_BEND", f"CAP_{i}_BEND_SLOPE", s, mu))))  # fmt: skip
+        return out
+
+
 TABLE = ProxyTable.from_module(calibration_table)
+CAP_TABLE = CapTable.from_module(calibration_cap_table)
 SMOOTHNESS: tuple[float, ...] = TABLE.knots
 RESIDUAL: tuple[float, ...] = tuple(calibration_table.RESIDUAL)
-VERSION = TABLE.version
+VERSION = f"{CAP_TABLE.version}{TABLE.version}"
 
 
 def proxy_roughness(s: float) -> float:

@@ -2,14 +2,17 @@
 
 The node is a ShaderNodeCustomGroup: Fast Lerp renders its Color and
 Smoothness with the paper's sampler (see export/material.py); Cycles and
-EEVEE evaluate its inner node tree, the proxy of calibration.py: a Diffuse BSDF
-and two Multiscatter GGX Glossy BSDFs whose weights and normals (bent toward
-Incoming) depend on s and on the incidence N . Incoming (Geometry node), every
-column of the calibrated table a
-polyline in s built from Map Range nodes, one per segment (exact at s = 0, ideal
-diffuse, and at s = 1, an ideal mirror). osl/fast_lerp.osl implements the same
-proxy for Cycles' OSL Script node.
+EEVEE evaluate its inner node tree, the proxies of calibration.py. Cycles renders
+the cap proxy (a Diffuse BSDF, a mirror and four Glossy Toon BSDFs), EEVEE the GGX
+proxy (a Diffuse BSDF and two Multiscatter GGX Glossy BSDFs); their weights, sizes
+and normals (bent toward Incoming) depend on s and on the incidence N . Incoming
+(Geometry node), every column of the calibrated tables a polyline in s built from
+Map Range nodes, one per segment (exact at s = 0, ideal diffuse, and at s = 1, an
+ideal mirror). osl/fast_lerp.osl implements the cap proxy for Cycles' OSL Script
+node.
 """
+
+import math
 
 import bpy
 
@@ -17,7 +20,9 @@ from . import calibration
 
 NODE_IDNAME = "ShaderNodeFastLerp"
 # A new table gets a new name, so files keep the proxy they were made with.
-PROXY_TREE_NAME = f".Fast Lerp Proxy 4 {calibration.VERSION}"
+PROXY_TREE_NAME = f".Fast Lerp Proxy 5 {calibration.VERSION}"
+# Smooth of the Light Falloff that tells Cycles from EEVEE (_is_eevee).
+SMOOTH_SWITCH = 1e20
 
 
 def _piecewise_linear(nodes, links, x_socket, knots, values, location):
@@ -77,10 +82,159 @@ def _vector_math(nodes, links, operation, *inputs):
     return node.outputs["Vector"]
 
 
-def _build_proxy_tree(name: str, table: calibration.ProxyTable) -> bpy.types.ShaderNodeTree:
-    """The proxy of calibration.py as nodes: every column of ``table`` a polyline in s, the
-    weights and bends clamp(a + b (1 - N . Incoming)), each glossy lobe about
-    normalize(N + k Incoming), Mix Shaders weighting the three lobes."""
+def _mix_vector(nodes, links, factor, a, b):
+    """Mix (vector) of sockets a and b by ``factor``: a at 0, b at 1."""
+    pick = nodes.new("ShaderNodeMix")
+    pick.data_type = "VECTOR"
+    pick.hide = True
+    sockets = {sock.identifier: sock for sock in pick.inputs}
+    links.new(factor, sockets["Factor_Float"])
+    links.new(a, sockets["A_Vector"])
+    links.new(b, sockets["B_Vector"])
+    return next(o for o in pick.outputs if o.identifier == "Result_Vector")
+
+
+def _line(nodes, links, a, b, x, low=0.0):
+    """clamp(a + b x, low, 1) of sockets a, b and x."""
+    value = _math(nodes, links, "MULTIPLY_ADD", b, x, a, clamp=True)
+    return _math(nodes, links, "MAXIMUM", value, low) if low > 0.0 else value
+
+
+def _bent_normal(nodes, links, normal, incoming, k):
+    """normalize(normal + k incoming)."""
+    toward_viewer = _vector_math(nodes, links, "SCALE", incoming, k)
+    return _vector_math(nodes, links, "NORMALIZE",
+                        _vector_math(nodes, links, "ADD", normal, toward_viewer))  # fmt: skip
+
+
+def _sum_shaders(nodes, links, shaders):
+    total = shaders[0]
+    for shader in shaders[1:]:
+        add = nodes.new("ShaderNodeAddShader")
+        add.hide = True
+        links.new(total, add.inputs[0])
+        links.new(shader, add.inputs[1])
+        total = add.outputs["Shader"]
+    return total
+
+
+def _cap_gain(nodes, links, size, ramp):
+    """calibration.cap_gain(size, ramp) as Math nodes."""
+
+    def m(op, *inputs):
+        return _math(nodes, links, op, *inputs)
+
+    outer = m("MULTIPLY", size, math.pi / 2.0)
+    y = m("MULTIPLY", m("MULTIPLY", outer, ramp), 0.5)
+    middle = m("SUBTRACT", outer, y)
+    y2 = m("MULTIPLY", y, y)
+    inner = m("MULTIPLY_ADD", y2, -1.0 / 5040.0, 1.0 / 120.0)
+    one_minus_sinc = m("MULTIPLY", y2, m("SUBTRACT", 1.0 / 6.0, m("MULTIPLY", y2, inner)))
+    half_sine = m("SINE", m("MULTIPLY", middle, 0.5))
+    den = m("MULTIPLY_ADD", m("COSINE", middle), one_minus_sinc,
+            m("MULTIPLY", m("MULTIPLY", half_sine, half_sine), 2.0))  # fmt: skip
+    outer_sine = m("SINE", m("MULTIPLY", outer, 0.5))
+    num = m("MULTIPLY", m("MULTIPLY", outer_sine, outer_sine), 2.0)
+    return m("DIVIDE", num, den)
+
+
+def _ggx_proxy(nodes, links, table, s, color, normal, incoming, x):
+    """calibration.ProxyTable's BSDF (EEVEE's proxy) as nodes; returns its shader socket."""
+    column = {
+        key: _piecewise_linear(nodes, links, s, table.knots, values, (220.0 + 440.0 * i, -600.0))
+        for i, (key, values) in enumerate(table.columns.items())
+    }
+    diffuse_weight = _line(nodes, links, column["DIFFUSE_MIX"], column["DIFFUSE_SLOPE"], x)
+    second_share = _line(nodes, links, column["GLOSSY_2"], column["GLOSSY_2_SLOPE"], x)
+    diffuse = nodes.new("ShaderNodeBsdfDiffuse")
+    diffuse.inputs["Roughness"].default_value = 0.0
+    links.new(color, diffuse.inputs["Color"])
+    links.new(normal, diffuse.inputs["Normal"])
+    glossy = []
+    for key, bend in (("ROUGHNESS", "BEND"), ("ROUGHNESS_2", "BEND_2")):
+        k = _line(nodes, links, column[bend], column[f"{bend}_SLOPE"], x)
+        lobe = nodes.new("ShaderNodeBsdfAnisotropic")
+        lobe.distribution = "MULTI_GGX"
+        links.new(color, lobe.inputs["Color"])
+        links.new(column[key], lobe.inputs["Roughness"])
+        links.new(_bent_normal(nodes, links, normal, incoming, k), lobe.inputs["Normal"])
+        glossy.append(lobe)
+    glossy_mix = nodes.new("ShaderNodeMixShader")
+    links.new(second_share, glossy_mix.inputs["Fac"])
+    links.new(glossy[0].outputs["BSDF"], glossy_mix.inputs[1])
+    links.new(glossy[1].outputs["BSDF"], glossy_mix.inputs[2])
+    mix = nodes.new("ShaderNodeMixShader")
+    links.new(diffuse_weight, mix.inputs["Fac"])
+    links.new(glossy_mix.outputs["Shader"], mix.inputs[1])
+    links.new(diffuse.outputs["BSDF"], mix.inputs[2])
+    for i, node in enumerate((diffuse, *glossy, glossy_mix, mix)):
+        node.location = (880.0 + 220.0 * (i // 3), -1400.0 - 180.0 * (i % 3))
+    return mix.outputs["Shader"]
+
+
+def _cap_proxy(nodes, links, table, s, color, normal, incoming, x):
+    """calibration.CapTable's BSDF (Cycles' proxy) as nodes, each lobe's weight folded into
+    its colour; returns its shader socket."""
+    column = {
+        key: _piecewise_linear(nodes, links, s, table.knots, values, (220.0 + 440.0 * i, 600.0))
+        for i, (key, values) in enumerate(table.columns.items())
+    }
+
+    def m(op, *inputs):
+        return _math(nodes, links, op, *inputs)
+
+    def tinted(weight):
+        return _vector_math(nodes, links, "SCALE", color, weight)
+
+    diffuse_weight = _line(nodes, links, column["DIFFUSE_MIX"], column["DIFFUSE_SLOPE"], x)
+    glossy_weight = m("SUBTRACT", 1.0, diffuse_weight)
+    caps_weight = m("MULTIPLY", glossy_weight, m("SUBTRACT", 1.0, column["MIRROR"]))
+    diffuse = nodes.new("ShaderNodeBsdfDiffuse")
+    diffuse.inputs["Roughness"].default_value = 0.0
+    links.new(tinted(diffuse_weight), diffuse.inputs["Color"])
+    links.new(normal, diffuse.inputs["Normal"])
+    mirror = nodes.new("ShaderNodeBsdfAnisotropic")
+    mirror.distribution = "GGX"
+    mirror.inputs["Roughness"].default_value = 0.0
+    links.new(tinted(m("MULTIPLY", glossy_weight, column["MIRROR"])), mirror.inputs["Color"])
+    links.new(normal, mirror.inputs["Normal"])
+    lobes = [diffuse, mirror]
+    for i in range(1, calibration.CAP_COUNT + 1):
+        size = _line(nodes, links, column[f"CAP_{i}_SIZE"], column[f"CAP_{i}_SIZE_SLOPE"], x,
+                     low=calibration.CAP_MIN_SIZE)  # fmt: skip
+        ramp = column[f"CAP_{i}_RAMP"]
+        k = _line(nodes, links, column[f"CAP_{i}_BEND"], column[f"CAP_{i}_BEND_SLOPE"], x)
+        cap = nodes.new("ShaderNodeBsdfToon")
+        cap.component = "GLOSSY"
+        links.new(m("MULTIPLY", size, m("SUBTRACT", 1.0, ramp)), cap.inputs["Size"])
+        links.new(m("MULTIPLY", size, ramp), cap.inputs["Smooth"])
+        weight = m("MULTIPLY", m("MULTIPLY", caps_weight, column[f"CAP_{i}_SHARE"]),
+                   _cap_gain(nodes, links, size, ramp))  # fmt: skip
+        links.new(tinted(weight), cap.inputs["Color"])
+        links.new(_bent_normal(nodes, links, normal, incoming, k), cap.inputs["Normal"])
+        lobes.append(cap)
+    for i, node in enumerate(lobes):
+        node.location = (880.0 + 220.0 * (i // 3), 1400.0 + 180.0 * (i % 3))
+    return _sum_shaders(nodes, links, [lobe.outputs["BSDF"] for lobe in lobes])
+
+
+def _is_eevee(nodes, links):
+    """1 in EEVEE, 0 in Cycles: a Light Falloff's Quadratic output with Strength 1 and Smooth
+    SMOOTH_SWITCH is L^2 / (SMOOTH_SWITCH + L^2), about 0, in Cycles (L the ray length) and
+    its Strength, 1, in EEVEE, which ignores Smooth (gpu_shader_material_light_falloff.glsl)."""
+    falloff = nodes.new("ShaderNodeLightFalloff")
+    falloff.inputs["Strength"].default_value = 1.0
+    falloff.inputs["Smooth"].default_value = SMOOTH_SWITCH
+    falloff.location = (660.0, 200.0)
+    return _math(nodes, links, "GREATER_THAN", falloff.outputs["Quadratic"], 0.5)
+
+
+def _build_proxy_tree(name: str, table: calibration.ProxyTable,
+                      cap_table: calibration.CapTable | None) -> bpy.types.ShaderNodeTree:  # fmt: skip
+    """The proxies of calibration.py as nodes: Cycles renders the cap proxy of ``cap_table``,
+    EEVEE (which renders a Toon BSDF as a Diffuse one) the GGX proxy of ``table``, a Mix
+    Shader on _is_eevee choosing (no cap table: the GGX proxy alone); every column a
+    polyline in s."""
     tree = bpy.data.node_groups.new(name, "ShaderNodeTree")
     iface = tree.interface
     color = iface.new_socket("Color", in_out="INPUT", socket_type="NodeSocketColor")
@@ -97,15 +251,8 @@ def _build_proxy_tree(name: str, table: calibration.ProxyTable) -> bpy.types.Sha
     nodes, links = tree.nodes, tree.links
     group_in = nodes.new("NodeGroupInput")
     group_out = nodes.new("NodeGroupOutput")
-
     s = nodes.new("ShaderNodeClamp")
     links.new(group_in.outputs["Smoothness"], s.inputs["Value"])
-    column = {
-        key: _piecewise_linear(
-            nodes, links, s.outputs["Result"], table.knots, values, (220.0 + 440.0 * i, -600.0)
-        )
-        for i, (key, values) in enumerate(table.columns.items())
-    }
 
     # An unlinked group Normal arrives as (0, 0, 0): use the shading normal then.
     geometry = nodes.new("ShaderNodeNewGeometry")
@@ -113,69 +260,34 @@ def _build_proxy_tree(name: str, table: calibration.ProxyTable) -> bpy.types.Sha
     length.operation = "LENGTH"
     links.new(group_in.outputs["Normal"], length.inputs[0])
     is_linked = _math(nodes, links, "GREATER_THAN", length.outputs["Value"], 0.0)
-    pick = nodes.new("ShaderNodeMix")
-    pick.data_type = "VECTOR"
-    sockets = {sock.identifier: sock for sock in pick.inputs}
-    links.new(is_linked, sockets["Factor_Float"])
-    links.new(geometry.outputs["Normal"], sockets["A_Vector"])
-    links.new(group_in.outputs["Normal"], sockets["B_Vector"])
-    shading_normal = next(o for o in pick.outputs if o.identifier == "Result_Vector")
+    shading_normal = _mix_vector(nodes, links, is_linked, geometry.outputs["Normal"],
+                                 group_in.outputs["Normal"])  # fmt: skip
 
-    # x = 1 - mu, mu = N . Incoming clamped to [0, 1]; each weight clamp(a + b x).
+    # x = 1 - mu, mu = N . Incoming clamped to [0, 1].
     mu = nodes.new("ShaderNodeVectorMath")
     mu.operation = "DOT_PRODUCT"
     links.new(shading_normal, mu.inputs[0])
     links.new(geometry.outputs["Incoming"], mu.inputs[1])
     mu_unit = _math(nodes, links, "MAXIMUM", mu.outputs["Value"], 0.0)
     x = _math(nodes, links, "SUBTRACT", 1.0, mu_unit, clamp=True)
-    diffuse_weight = _math(
-        nodes, links, "MULTIPLY_ADD", column["DIFFUSE_SLOPE"], x, column["DIFFUSE_MIX"],
-        clamp=True,
-    )  # fmt: skip
-    second_share = _math(
-        nodes, links, "MULTIPLY_ADD", column["GLOSSY_2_SLOPE"], x, column["GLOSSY_2"],
-        clamp=True,
-    )  # fmt: skip
 
-    diffuse = nodes.new("ShaderNodeBsdfDiffuse")
-    diffuse.inputs["Roughness"].default_value = 0.0
-    links.new(group_in.outputs["Color"], diffuse.inputs["Color"])
-    links.new(shading_normal, diffuse.inputs["Normal"])
-    glossy = []
-    for key, bend in (("ROUGHNESS", "BEND"), ("ROUGHNESS_2", "BEND_2")):
-        k = _math(nodes, links, "MULTIPLY_ADD", column[f"{bend}_SLOPE"], x, column[bend],
-                  clamp=True)  # fmt: skip
-        toward_viewer = _vector_math(nodes, links, "SCALE", geometry.outputs["Incoming"], k)
-        bent = _vector_math(nodes, links, "NORMALIZE",
-                            _vector_math(nodes, links, "ADD", shading_normal, toward_viewer))  # fmt: skip
-        lobe = nodes.new("ShaderNodeBsdfAnisotropic")
-        lobe.distribution = "MULTI_GGX"
-        links.new(group_in.outputs["Color"], lobe.inputs["Color"])
-        links.new(column[key], lobe.inputs["Roughness"])
-        links.new(bent, lobe.inputs["Normal"])
-        glossy.append(lobe)
-    glossy_mix = nodes.new("ShaderNodeMixShader")
-    links.new(second_share, glossy_mix.inputs["Fac"])
-    links.new(glossy[0].outputs["BSDF"], glossy_mix.inputs[1])
-    links.new(glossy[1].outputs["BSDF"], glossy_mix.inputs[2])
-    mix = nodes.new("ShaderNodeMixShader")
-    links.new(diffuse_weight, mix.inputs["Fac"])
-    links.new(glossy_mix.outputs["Shader"], mix.inputs[1])
-    links.new(diffuse.outputs["BSDF"], mix.inputs[2])
-    links.new(mix.outputs["Shader"], group_out.inputs["BSDF"])
+    inputs = (s.outputs["Result"], group_in.outputs["Color"], shading_normal,
+              geometry.outputs["Incoming"], x)  # fmt: skip
+    eevee = _ggx_proxy(nodes, links, table, *inputs)
+    if cap_table is None:
+        links.new(eevee, group_out.inputs["BSDF"])
+    else:
+        choose = nodes.new("ShaderNodeMixShader")
+        links.new(_is_eevee(nodes, links), choose.inputs["Fac"])
+        links.new(_cap_proxy(nodes, links, cap_table, *inputs), choose.inputs[1])
+        links.new(eevee, choose.inputs[2])
+        links.new(choose.outputs["Shader"], group_out.inputs["BSDF"])
+        choose.location = (220.0 * 9, 0.0)
 
-    for x_index, column_nodes in enumerate(
-        (
-            (group_in,),
-            (s, geometry, length),
-            (pick, mu),
-            (diffuse, *glossy),
-            (glossy_mix, mix),
-        )
-    ):
+    for x_index, column_nodes in enumerate(((group_in,), (s, geometry, length), (mu,))):
         for y, node in enumerate(column_nodes):
             node.location = (220.0 * x_index, -180.0 * y)
-    group_out.location = (220.0 * 5, 0.0)
+    group_out.location = (220.0 * 10, 0.0)
     return tree
 
 
@@ -184,12 +296,15 @@ def proxy_tree() -> bpy.types.ShaderNodeTree:
     return proxy_tree_of(calibration.TABLE, PROXY_TREE_NAME)
 
 
-def proxy_tree_of(table: calibration.ProxyTable, name: str) -> bpy.types.ShaderNodeTree:
-    """The proxy tree of ``table`` named ``name`` (built once per file; bench/calibrate.py
-    renders a table it has just fitted with it)."""
+def proxy_tree_of(table: calibration.ProxyTable, name: str,
+                  cap_table: calibration.CapTable | None = calibration.CAP_TABLE,
+                  ) -> bpy.types.ShaderNodeTree:  # fmt: skip
+    """The proxy tree of ``table`` (EEVEE's) and ``cap_table`` (Cycles') named ``name``, built
+    once per file; with ``cap_table`` None the GGX proxy of ``table`` alone, in both engines
+    (bench/calibrate.py and bench/proxy_accuracy.py render GGX tables with Cycles so)."""
     tree = bpy.data.node_groups.get(name)
     if tree is None or tree.bl_idname != "ShaderNodeTree":
-        tree = _build_proxy_tree(name, table)
+        tree = _build_proxy_tree(name, table, cap_table)
     return tree
 
 

@@ -51,7 +51,7 @@ import scipy.optimize
 import addon
 from addon import calibration, nodes
 from addon.compare import cycles, kernel, metrics
-from bench import elapsed_log, lobe_fit, single_lobe
+from bench import cap_fit, elapsed_log, lobe_fit, single_lobe
 from bench.scenes import bpy_scene
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -77,6 +77,8 @@ TABLE_PATH = os.path.join(ROOT, "addon", "calibration_table.py")
 OSL_PATH = os.path.join(ROOT, "osl", "fast_lerp.osl")
 RESULTS_PATH = os.path.join(ROOT, "bench", "results", "calibration.json")
 LOBE_RESULTS_PATH = os.path.join(ROOT, "bench", "results", "calibration_lobe_space.json")
+CAP_TABLE_PATH = os.path.join(ROOT, "addon", "calibration_cap_table.py")
+CAP_RESULTS_PATH = os.path.join(ROOT, "bench", "results", "calibration_caps.json")
 
 
 def build_setup(name: str, size: int):
@@ -230,7 +232,8 @@ def render_items(name: str, size: int, items, samples: int, cycles_samples: int,
             if spec[0] == "table":
                 fitted = calibration.ProxyTable(spec[1], spec[2])
                 if fitted.version not in trees:
-                    trees[fitted.version] = nodes.proxy_tree_of(fitted, f"Proxy {fitted.version}")
+                    trees[fitted.version] = nodes.proxy_tree_of(fitted, f"Proxy {fitted.version}",
+                                                                cap_table=None)  # fmt: skip
                 mat = fast_lerp_proxy_material(trees[fitted.version], s)
             else:
                 mat = proxy_material(spec[1], spec[2])
@@ -529,33 +532,56 @@ def verify(table, setups, args, log, cluster=None) -> None:
             entry[f"mean_{key}"] = float(np.mean(list(entry[key].values())))
 
 
-def write_table(
-    table,
-    residual: str = "mean_error_new",
-    residual_doc: str = "the relative error the calibration measured there",
-) -> None:
-    """Rewrite addon/calibration_table.py and osl/fast_lerp.osl's table block; RESIDUAL is
-    each entry's ``residual`` (described in the module's docstring by ``residual_doc``)."""
-    columns = ("s", *calibration.COLUMNS)
+def _table_module(path, what, columns, table, residual, residual_doc) -> None:
+    """Write the table module ``path``: SMOOTHNESS, every column of ``columns`` and RESIDUAL."""
 
     def row(name, key):
         values = "".join(f"    {e[key]:.4f},\n" for e in table)
         return f"{name} = (\n{values})\n"
 
     text = (
-        '"""The calibrated proxy table of the Fast Lerp node, written by bench/calibrate.py '
-        "(do not edit).\n\nKnots of smoothness s with the columns of addon/calibration.py "
-        f"(COLUMNS) at each, and\n{residual_doc}.\n"
+        f'"""{what}, written by bench/calibrate.py (do not edit).\n\nKnots of smoothness s '
+        f"with the columns of addon/calibration.py at each, and\n{residual_doc}.\n"
         '"""\n\n'
-        + "".join(row("SMOOTHNESS" if c == "s" else c, c) for c in columns)
+        + row("SMOOTHNESS", "s")
+        + "".join(row(c, c) for c in columns)
         + row("RESIDUAL", residual)
     )
-    with open(TABLE_PATH, "w") as f:
+    with open(path, "w") as f:
         f.write(text)
+
+
+def write_table(
+    table,
+    residual: str = "mean_error_new",
+    residual_doc: str = "the relative error the calibration measured there",
+) -> None:
+    """Rewrite addon/calibration_table.py (the GGX proxy EEVEE renders); RESIDUAL is each
+    entry's ``residual`` (described in the module's docstring by ``residual_doc``)."""
+    _table_module(TABLE_PATH, "The calibrated GGX proxy table of the Fast Lerp node (EEVEE's)",
+                  calibration.COLUMNS, table, residual, residual_doc)  # fmt: skip
+
+
+def write_cap_table(table) -> None:
+    """Rewrite addon/calibration_cap_table.py (the cap proxy Cycles renders) and the table
+    block of osl/fast_lerp.osl; RESIDUAL is the exactly sampled lobe distance. The shares
+    are written to 4 decimals, the largest taking what makes them sum to 1 exactly."""
+    table = [dict(e) for e in table]
+    shares = [f"CAP_{i}_SHARE" for i in range(1, calibration.CAP_COUNT + 1)]
+    for e in table:
+        rounded = {k: round(e[k], 4) for k in shares}
+        largest = max(shares, key=rounded.get)
+        rounded[largest] = round(1.0 - sum(v for k, v in rounded.items() if k != largest), 4)
+        e.update(rounded)
+    _table_module(CAP_TABLE_PATH, "The calibrated cap proxy table of the Fast Lerp node "
+                  "(Cycles' and OSL's)", calibration.CAP_COLUMNS, table, "lobe_distance_exact",
+                  "the lobe distance of bench/cap_fit.py with the caps sampled exactly there "
+                  "(bench/calibrate.py --caps)")  # fmt: skip
 
     def osl_row(key):
         return "{" + ", ".join(f"{e[key]:.4f}" for e in table) + "}"
 
+    columns = ("s", *calibration.CAP_COLUMNS)
     block = f"#define FAST_LERP_KNOTS {len(table)}\n" + "".join(
         f"#define FAST_LERP_{'SMOOTHNESS' if c == 's' else c} {osl_row(c)}\n" for c in columns
     )
@@ -568,6 +594,30 @@ def write_table(
         raise RuntimeError(f"{OSL_PATH} has no calibration table block")
     with open(OSL_PATH, "w") as f:
         f.write(pattern.sub(lambda m: m.group(1) + block + m.group(3), osl))
+
+
+def caps(args, start: float, log) -> int:
+    """--caps: the Cycles cap proxy fitted on the lobes (bench/cap_fit.py), its RESIDUAL the
+    exactly sampled lobe distance at each knot (bench/proxy_accuracy.py verifies it on
+    renders)."""
+    start_entries = None
+    if args.caps_start:
+        with open(args.caps_start) as f:
+            start_entries = json.load(f)["knots"]
+    table = cap_fit.fit(args.knots, log, start=start_entries)
+    elapsed = time.perf_counter() - start
+    print(f"{elapsed / 60:.1f} min on {platform.machine()}, {os.cpu_count()} cores")
+    if args.write:
+        write_cap_table(table)
+    path = args.json or (CAP_RESULTS_PATH if args.write else None)
+    if path:
+        with open(path, "w") as f:
+            json.dump({"method": "caps in lobe space (bench/cap_fit.py)", "minutes": elapsed / 60,
+                       "scales_cells": cap_fit.SCALES, "incidences": cap_fit.INCIDENCES,
+                       "machine": f"{platform.machine()}, {os.cpu_count()} cores",
+                       "knots": table}, f, indent=1)  # fmt: skip
+        print(f"wrote {', '.join(([CAP_TABLE_PATH, OSL_PATH] if args.write else []) + [path])}")
+    return 0
 
 
 def _knots(text: str) -> tuple[float, ...]:
@@ -623,7 +673,7 @@ def lobe_space(args, start: float, log) -> int:
                        "scales_cells": lobe_fit.SCALES, "incidences": lobe_fit.INCIDENCES,
                        "machine": f"{platform.machine()}, {os.cpu_count()} cores",
                        "knots": table}, f, indent=1)  # fmt: skip
-        print(f"wrote {', '.join(([TABLE_PATH, OSL_PATH] if args.write else []) + [path])}")
+        print(f"wrote {', '.join(([TABLE_PATH] if args.write else []) + [path])}")
     return 0
 
 
@@ -647,6 +697,10 @@ def main(argv=None) -> int:
     parser.add_argument("--fit-only", action="store_true", help="fit, print, verify nothing")
     parser.add_argument("--lobe-space", action="store_true", help="fit the lobes, not images "
                         "(bench/lobe_fit.py: no renders, no verification)")  # fmt: skip
+    parser.add_argument("--caps", action="store_true", help="fit the Cycles cap proxy in lobe "
+                        "space (bench/cap_fit.py)")  # fmt: skip
+    parser.add_argument("--caps-start", help="with --caps: start from the knots of an earlier "
+                        "run's calibration_caps.json (no differential evolution, only the chain)")  # fmt: skip
     args = parser.parse_args(argv)
     if args.size < 4 or args.samples < 1 or args.cycles_samples < 2:
         parser.error("--size must be at least 4, --samples at least 1, --cycles-samples at least 2")
@@ -656,6 +710,8 @@ def main(argv=None) -> int:
 
     log = elapsed_log(start)
 
+    if args.caps:
+        return caps(args, start, log)
     if args.lobe_space:
         return lobe_space(args, start, log)
     addon.register()
@@ -696,7 +752,7 @@ def main(argv=None) -> int:
         with open(path, "w") as f:
             json.dump(results(table, args, elapsed, from_cache), f, indent=1)
     if paths:
-        print(f"wrote {', '.join(([TABLE_PATH, OSL_PATH] if args.write else []) + paths)}")
+        print(f"wrote {', '.join(([TABLE_PATH] if args.write else []) + paths)}")
     return 0
 
 

@@ -1,5 +1,7 @@
 """The proxy's accuracy on scenes: FAST_LERP against Cycles with the calibrated proxy (the
-Fast Lerp node as shipped) and with the single-lobe proxy it replaced (bench/single_lobe.py).
+Fast Lerp node as shipped: its cap proxy), with the bent GGX proxy (the node's EEVEE half,
+calibration.TABLE, which Cycles rendered before the caps) and with the single-lobe proxy
+(bench/single_lobe.py), in the same run.
 
 Scenes: the nine standard materials (bench/scenes/standard_scene.py, one per render), and
 an unseen scene the calibration never saw: four spheres (s = 0.15, 0.35, 0.6, 0.9) under a
@@ -30,7 +32,7 @@ import bpy
 import numpy as np
 
 import addon
-from addon import calibration
+from addon import calibration, nodes
 from addon.compare import cycles, eevee, kernel, metrics
 from bench import calibrate, elapsed_log, single_lobe
 from bench.scenes import bpy_scene, standard_scene
@@ -39,6 +41,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RESULTS_PATH = os.path.join(ROOT, "bench", "results", "proxy_accuracy.json")
 BOUNCES = 4
 UNSEEN_SMOOTHNESS = (0.15, 0.35, 0.6, 0.9)
+SETUP_SMOOTHNESS = (0.3, 0.6, 0.9)  # the sphere's s in each calibration set-up (--only setups)
 
 
 def unseen_scene(size: int):
@@ -72,6 +75,15 @@ def measure_scene(label: str, scene, args, log) -> list[dict]:
     fast_lerp, variance, _ = kernel.render(exported, args.samples, seed=11,
                                            max_bounces=BOUNCES, mode="nee")  # fmt: skip
     calibrated = cycles_pair(scene, args.cycles_samples)
+    lerp_nodes = [n for mat in bpy.data.materials if mat.node_tree
+                  for n in mat.node_tree.nodes if n.bl_idname == "ShaderNodeFastLerp"]  # fmt: skip
+    shipped = [n.node_tree for n in lerp_nodes]
+    ggx_tree = nodes.proxy_tree_of(calibration.TABLE, "Proxy GGX alone", cap_table=None)
+    for n in lerp_nodes:
+        n.node_tree = ggx_tree
+    ggx = cycles_pair(scene, args.cycles_samples)
+    for n, tree in zip(lerp_nodes, shipped, strict=True):
+        n.node_tree = tree
     if args.eevee_samples:
         with eevee.reference_settings(scene):
             rasterised, seconds = eevee.render(scene, args.eevee_samples)
@@ -89,10 +101,12 @@ def measure_scene(label: str, scene, args, log) -> list[dict]:
         mask = masks[..., index]
         new, floor = calibrate.measure(fast_lerp, variance, *calibrated, mask)
         old, old_floor = calibrate.measure(fast_lerp, variance, *single, mask)
+        bent, _ = calibrate.measure(fast_lerp, variance, *ggx, mask)
         row = {"scene": label, "material": material["name"], "s": s, "single_lobe": old,
-               "calibrated": new, "noise_floor": floor, "pixels": float(mask.sum())}  # fmt: skip
-        log(f"{label} / {material['name']} (s = {s:g}): single lobe {old:.2%}, calibrated "
-            f"{new:.2%}, noise floor {floor:.2%}")  # fmt: skip
+               "bent_ggx": bent, "calibrated": new, "noise_floor": floor,
+               "pixels": float(mask.sum())}  # fmt: skip
+        log(f"{label} / {material['name']} (s = {s:g}): single lobe {old:.2%}, bent GGX "
+            f"{bent:.2%}, calibrated (caps) {new:.2%}, noise floor {floor:.2%}")  # fmt: skip
         if args.eevee_samples:
             row["eevee"], row["eevee_noise_floor"] = calibrate.measure(
                 fast_lerp, variance, rasterised, rasterised, mask
@@ -113,7 +127,10 @@ def main(argv=None) -> int:
     parser.add_argument("--cycles-samples", type=int, default=1024, help="Cycles samples")
     parser.add_argument("--eevee-samples", type=int, default=0,
                         help="also EEVEE at this many samples (0: none)")  # fmt: skip
-    parser.add_argument("--only", choices=("standard", "unseen"), help="one of the two sets")
+    parser.add_argument("--only", choices=("standard", "unseen", "setups"),
+                        help="one set: the standard scene, the unseen scene, or the "
+                        "calibration set-ups (bench/calibrate.SETUPS at SETUP_SMOOTHNESS, "
+                        "not in the default run)")  # fmt: skip
     parser.add_argument("--write", action="store_true", help="store bench/results/...json")
     args = parser.parse_args(argv)
     start = time.perf_counter()
@@ -122,23 +139,31 @@ def main(argv=None) -> int:
 
     addon.register()
     rows = []
-    if args.only != "unseen":
+    if args.only in (None, "standard"):
         for name, (s, _) in standard_scene.MATERIALS.items():
             if 0.0 < s < 1.0:
                 scene = standard_scene.build(name, size=args.size, bounces=BOUNCES)
                 rows += measure_scene("standard", scene, args, log)
-    if args.only != "standard":
+    if args.only in (None, "unseen"):
         rows += measure_scene("unseen small point light", unseen_scene(args.size), args, log)
+    if args.only == "setups":
+        for name in calibrate.SETUPS:
+            for s in SETUP_SMOOTHNESS:
+                scene, _, lerp = calibrate.build_setup(name, args.size)
+                scene.render.resolution_x = scene.render.resolution_y = args.size
+                bpy_scene.shader_node(lerp).inputs["Smoothness"].default_value = s
+                rows += measure_scene(f"set-up {name}", scene, args, log)
     eevee_header = f" {'EEVEE':>7} {'floor':>7} {'EE-Cyc':>7}" if args.eevee_samples else ""
-    print(f"\n{'scene':>26} {'material':>16} {'s':>5} {'single':>7} {'calib.':>7} {'floor':>7}"
-          + eevee_header)  # fmt: skip
+    print(f"\n{'scene':>26} {'material':>16} {'s':>5} {'single':>7} {'GGX':>7} {'caps':>7} "
+          f"{'floor':>7}" + eevee_header)  # fmt: skip
     for r in rows:
         eevee_columns = (
             f" {r['eevee']:7.2%} {r['eevee_noise_floor']:7.2%} {r['eevee_vs_cycles']:7.2%}"
             if args.eevee_samples else ""
         )  # fmt: skip
         print(f"{r['scene']:>26} {r['material']:>16} {r['s']:5.2f} {r['single_lobe']:7.2%} "
-              f"{r['calibrated']:7.2%} {r['noise_floor']:7.2%}{eevee_columns}")  # fmt: skip
+              f"{r['bent_ggx']:7.2%} {r['calibrated']:7.2%} {r['noise_floor']:7.2%}"
+              f"{eevee_columns}")  # fmt: skip
     elapsed = time.perf_counter() - start
     machine = f"{platform.machine()}, {os.cpu_count()} cores"
     print(f"\n{elapsed / 60:.1f} min on {machine}, Blender {bpy.app.version_string}")
@@ -150,8 +175,8 @@ def main(argv=None) -> int:
                   "rows": rows}  # fmt: skip
         if args.only and os.path.exists(RESULTS_PATH):
             with open(RESULTS_PATH) as f:
-                kept = [r for r in json.load(f)["rows"] if r["scene"].startswith(
-                    "standard" if args.only == "unseen" else "unseen")]  # fmt: skip
+                group = {"standard": "standard", "unseen": "unseen", "setups": "set-up"}[args.only]
+                kept = [r for r in json.load(f)["rows"] if not r["scene"].startswith(group)]
             result["rows"] = kept + rows
         with open(RESULTS_PATH, "w") as f:
             json.dump(result, f, indent=1)

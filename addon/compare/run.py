@@ -365,14 +365,11 @@ def build_report(scene, exported, options, images, masks) -> dict:
         }
         if material["type"] == "lerp":
             s = material["smoothness"]
+            # Cycles renders the cap proxy: (weight, kind, (size, ramp, bend) of a cap).
             entry["proxy"] = {
                 "table": calibration.VERSION,
-                "lobes_at_normal_incidence": calibration.proxy_terms(s, 1.0),
-                "lobes_at_60_degrees": calibration.proxy_terms(s, 0.5),
-                # k of each glossy lobe's normal normalize(N + k Incoming) at 60 degrees
-                "glossy_bends_at_60_degrees": [
-                    calibration.TABLE.bend(s, 0.5, lobe) for lobe in (1, 2)
-                ],
+                "lobes_at_normal_incidence": calibration.CAP_TABLE.terms(s, 1.0),
+                "lobes_at_60_degrees": calibration.CAP_TABLE.terms(s, 0.5),
             }
         entry.update(measure(images, weight, engines))
         materials.append(entry)

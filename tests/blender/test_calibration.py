@@ -1,6 +1,7 @@
-"""The calibrated proxy table: exact ends, the node group and the OSL shader implement it."""
+"""The calibrated proxy tables: exact ends, the node group and the OSL shader implement them."""
 
 import importlib
+import math
 import os
 import re
 
@@ -18,6 +19,10 @@ MATH = {
     "SUBTRACT": lambda a, b, c: a - b,
     "MAXIMUM": lambda a, b, c: max(a, b),
     "MULTIPLY_ADD": lambda a, b, c: a * b + c,
+    "MULTIPLY": lambda a, b, c: a * b,
+    "DIVIDE": lambda a, b, c: a / b,
+    "SINE": lambda a, b, c: math.sin(a),
+    "COSINE": lambda a, b, c: math.cos(a),
 }
 
 
@@ -62,6 +67,70 @@ def bend_of(glossy):
     return scale.inputs["Scale"]
 
 
+def halves(tree):
+    """(cap half's shader node, GGX half's shader node) of the proxy tree: the Mix Shader at
+    its output picks the first in Cycles, the second in EEVEE (its factor the Light Falloff
+    switch)."""
+    output = next(n for n in tree.nodes if n.bl_idname == "NodeGroupOutput")
+    choose = output.inputs["BSDF"].links[0].from_node
+    assert choose.bl_idname == "ShaderNodeMixShader"
+    switch = choose.inputs["Fac"].links[0].from_node
+    assert switch.operation == "GREATER_THAN"
+    falloff = switch.inputs[0].links[0].from_node
+    assert falloff.bl_idname == "ShaderNodeLightFalloff"
+    assert falloff.inputs["Smooth"].default_value >= 1e20
+    return choose.inputs[1].links[0].from_node, choose.inputs[2].links[0].from_node
+
+
+def summed(node):
+    """The shader nodes an Add Shader chain sums."""
+    if node.bl_idname != "ShaderNodeAddShader":
+        return [node]
+    return summed(node.inputs[0].links[0].from_node) + summed(node.inputs[1].links[0].from_node)
+
+
+def colour_weight(node):
+    """The weight w of a lobe whose Color is the group's Color scaled by w: its w socket."""
+    scale = node.inputs["Color"].links[0].from_node
+    assert scale.operation == "SCALE"
+    assert scale.inputs[0].links[0].from_node.bl_idname == "NodeGroupInput"
+    return scale.inputs["Scale"]
+
+
+def test_cap_table_is_exact_at_the_ends_and_its_gain_gives_albedo_1(extension):
+    """s = 0: the Diffuse BSDF alone; s = 1: the mirror alone; between them the weights sum to
+    1 once each cap's gain is undone; a cap scaled by cap_gain reflects all it receives."""
+    cal = calibration(extension)
+    table = cal.CAP_TABLE
+    for mu in (0.0, 0.3, 1.0):
+        assert [(w, kind) for w, kind, _ in table.terms(0.0, mu)][:2] == [(1.0, "diffuse"),
+                                                                           (0.0, "mirror")]  # fmt: skip
+        assert [w for w, _, _ in table.terms(0.0, mu)[2:]] == [0.0] * cal.CAP_COUNT
+        assert [w for w, _, _ in table.terms(1.0, mu)[:2]] == [0.0, 1.0]
+        assert [w for w, _, _ in table.terms(1.0, mu)[2:]] == [0.0] * cal.CAP_COUNT
+    for s in np.linspace(0.0, 1.0, 23):
+        for mu in (0.0, 0.5, 1.0):
+            terms = table.terms(s, mu)
+            undone = [w / cal.cap_gain(p[0], p[1]) if kind == "cap" else w for w, kind, p in terms]
+            assert all(w >= 0.0 for w in undone) and sum(undone) == pytest.approx(1.0, abs=1e-6)
+            assert all(cal.CAP_MIN_SIZE <= p[0] <= 1.0 for _, kind, p in terms if kind == "cap")
+    # Cycles' toon intensity, 1 within (1 - ramp) A and falling linearly to 0 at A, over the
+    # cap of A = size * 90 degrees, normalised by its solid angle (bsdf_toon.h).
+    for size, ramp in ((0.004, 0.5), (0.1, 0.0), (0.3, 0.4), (0.8, 1.0), (1.0, 0.7)):
+        outer = size * math.pi / 2
+        theta = np.linspace(0.0, outer, 400_001)
+        inner = outer * (1.0 - ramp)
+        fall = np.clip(1.0 - (theta - inner) / max(outer - inner, 1e-30), 0.0, 1.0)
+        intensity = np.where(theta < inner, 1.0, fall)
+        albedo = np.trapz(intensity * np.sin(theta), theta) / (1.0 - math.cos(outer))
+        assert albedo * cal.cap_gain(size, ramp) == pytest.approx(1.0, rel=1e-6)
+    columns = {name: (0.0, 0.0) for name in cal.CAP_COLUMNS}
+    with pytest.raises(ValueError, match="sum to 0.0000, not 1"):
+        cal.CapTable((0.0, 1.0), columns)
+    with pytest.raises(ValueError, match="needs the columns"):
+        cal.CapTable((0.0, 1.0), {"MIRROR": (0.0, 1.0)})
+
+
 def test_table_is_exact_at_the_ends_and_checked(extension):
     """s = 0: the Diffuse BSDF alone; s = 1: one Glossy lobe of roughness 0; at every mu."""
     cal = calibration(extension)
@@ -94,10 +163,10 @@ def test_node_group_implements_the_table(fresh, extension):
     mat = bpy_scene.material("m", "fast_lerp", (0.8, 0.8, 0.8), 0.5)
     tree = bpy_scene.shader_node(mat).node_tree
     assert cal.VERSION in tree.name
-    glossy = [n for n in tree.nodes if n.bl_idname == "ShaderNodeBsdfAnisotropic"]
-    assert [g.distribution for g in glossy] == ["MULTI_GGX", "MULTI_GGX"]
-    output = next(n for n in tree.nodes if n.bl_idname == "NodeGroupOutput")
-    outer = output.inputs["BSDF"].links[0].from_node
+    glossy = [n for n in tree.nodes
+              if n.bl_idname == "ShaderNodeBsdfAnisotropic" and n.distribution == "MULTI_GGX"]  # fmt: skip
+    assert len(glossy) == 2
+    _, outer = halves(tree)
     inner = outer.inputs[1].links[0].from_node
     assert outer.inputs[2].links[0].from_node.bl_idname == "ShaderNodeBsdfDiffuse"
     assert inner.bl_idname == "ShaderNodeMixShader"
@@ -116,6 +185,34 @@ def test_node_group_implements_the_table(fresh, extension):
                 assert evaluate(inner.inputs["Fac"], s, mu) == pytest.approx(share, abs=1e-6)
 
 
+def test_node_group_cap_half_implements_the_cap_table(fresh, extension):
+    from bench.scenes import bpy_scene
+
+    cal = calibration(extension)
+    mat = bpy_scene.material("m", "fast_lerp", (0.8, 0.8, 0.8), 0.5)
+    caps_half, _ = halves(bpy_scene.shader_node(mat).node_tree)
+    lobes = summed(caps_half)
+    kinds = [n.bl_idname for n in lobes]
+    assert kinds == ["ShaderNodeBsdfDiffuse", "ShaderNodeBsdfAnisotropic"] + [
+        "ShaderNodeBsdfToon"] * cal.CAP_COUNT  # fmt: skip
+    diffuse, mirror, caps = lobes[0], lobes[1], lobes[2:]
+    assert mirror.distribution == "GGX" and mirror.inputs["Roughness"].default_value == 0.0
+    assert all(c.component == "GLOSSY" for c in caps)
+    for s in np.linspace(0.0, 1.0, 41):
+        for mu in (0.0, 0.25, 0.7, 1.0):
+            terms = cal.CAP_TABLE.terms(s, mu)
+            assert evaluate(colour_weight(diffuse), s, mu) == pytest.approx(terms[0][0], abs=1e-6)
+            assert evaluate(colour_weight(mirror), s, mu) == pytest.approx(terms[1][0], abs=1e-6)
+            for node, (weight, _, (size, ramp, bend)) in zip(caps, terms[2:], strict=True):
+                assert evaluate(colour_weight(node), s, mu) == pytest.approx(weight, rel=1e-5,
+                                                                             abs=1e-6)  # fmt: skip
+                assert evaluate(node.inputs["Size"], s, mu) == pytest.approx(
+                    size * (1.0 - ramp), abs=1e-6)  # fmt: skip
+                assert evaluate(node.inputs["Smooth"], s, mu) == pytest.approx(size * ramp,
+                                                                               abs=1e-6)  # fmt: skip
+                assert evaluate(bend_of(node), s, mu) == pytest.approx(bend, abs=1e-6)
+
+
 def test_osl_shader_carries_the_same_table(extension):
     cal = calibration(extension)
     with open(os.path.join(ROOT, "osl", "fast_lerp.osl")) as f:
@@ -125,7 +222,11 @@ def test_osl_shader_carries_the_same_table(extension):
         values = re.search(rf"#define FAST_LERP_{name} \{{([^}}]*)\}}", text).group(1)
         return [float(v) for v in values.split(",")]
 
-    assert int(re.search(r"#define FAST_LERP_KNOTS (\d+)", text).group(1)) == len(cal.SMOOTHNESS)
-    np.testing.assert_allclose(array("SMOOTHNESS"), cal.SMOOTHNESS, atol=1e-6)
-    for name in cal.COLUMNS:
-        np.testing.assert_allclose(array(name), cal.TABLE.columns[name], atol=1e-6)
+    table = cal.CAP_TABLE
+    assert int(re.search(r"#define FAST_LERP_KNOTS (\d+)", text).group(1)) == len(table.knots)
+    assert int(re.search(r"#define FAST_LERP_CAPS (\d+)", text).group(1)) == cal.CAP_COUNT
+    min_size = float(re.search(r"#define FAST_LERP_CAP_MIN_SIZE ([0-9.]+)", text).group(1))
+    assert min_size == cal.CAP_MIN_SIZE
+    np.testing.assert_allclose(array("SMOOTHNESS"), table.knots, atol=1e-6)
+    for name in cal.CAP_COLUMNS:
+        np.testing.assert_allclose(array(name), table.columns[name], atol=1e-6)

@@ -1,6 +1,6 @@
 """EEVEE renders the Fast Lerp node's proxy headless (Mesa's llvmpipe through EGL on a machine
 without a GPU) within a timeout, and at s = 0, where the proxy is a pure Diffuse BSDF, agrees
-with Cycles."""
+with Cycles; the node tree's engine switch reads 1 in EEVEE and 0 in Cycles."""
 
 import json
 import os
@@ -18,7 +18,7 @@ TIMEOUT_S = 120
 TOLERANCE = 0.03
 
 
-def test_eevee_renders_the_proxy_headless_and_matches_cycles_at_s_0(tmp_path):
+def test_eevee_renders_the_proxy_headless_matches_cycles_at_s_0_and_takes_the_ggx_half(tmp_path):
     script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "eevee_render.py")
     path = os.pathsep.join([ROOT, os.path.join(ROOT, "tests")])
     env = dict(os.environ, HOME=str(tmp_path), PYTHONPATH=path)
@@ -34,3 +34,6 @@ def test_eevee_renders_the_proxy_headless_and_matches_cycles_at_s_0(tmp_path):
     verdict = json.loads(lines[-1][len("VERDICT ") :])
     assert verdict["ok"], verdict
     assert verdict["error"] < TOLERANCE, verdict
+    # EEVEE renders the GGX half (a Toon BSDF would be a Diffuse one there), Cycles the caps.
+    assert abs(verdict["switch_eevee"] - 1.0) < 1e-3, verdict
+    assert abs(verdict["switch_cycles"]) < 1e-6, verdict
