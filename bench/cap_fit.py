@@ -6,9 +6,10 @@ direction r = n, d = normalize((1 - a) r + a c) moves off r by about a / (1 - a)
 the cosine sample's tangential part, which is uniform on the unit disk (Malley), so one a
 gives a uniform cap and the law of a a nested family of them, with a spike at r. Its
 support is compact. Every microfacet lobe has long tails, so no mix of GGX lobes follows
-it: the best mix of the GGX grid below (bent normals included, any weights, fitted at
-each incidence alone by linear programming) stays 0.06-0.37 away at s = 0.3-0.7, the best
-mix of uniform caps 0.002-0.08 (the README's Calibration). Cycles' Glossy Toon BSDF is
+it: in a one-off check (linear programming, any weights, each incidence alone, 6 and 12
+degree cells) the best mix of bench/lobe_fit.py's GGX grid, bent normals included, stayed
+0.06-0.37 away at s = 0.3-0.7, the best mix of uniform caps 0.002-0.115 (README,
+Calibration). Cycles' Glossy Toon BSDF is
 such a cap: f cos = intensity(angle to the reflection of Incoming about its normal) / (2 pi
 (1 - cos A)), intensity 1 within Size * 90 degrees, falling linearly to 0 over a further
 Smooth * 90 degrees, A their sum, nothing below its normal or the geometric surface
@@ -17,8 +18,9 @@ Smooth * 90 degrees, A their sum, nothing below its normal or the geometric surf
 glossy lobes of bench/lobe_fit.py, and its colour scaled by ``calibration.cap_gain`` so
 that its albedo above its own horizon is 1.
 
-The distance is bench/lobe_fit's: the L1 of the two lobes' masses over cells of about 6
-and 12 degrees, each incidence weighted by its share of a sphere's pixels. The fit blends
+The distance is bench/lobe_fit's L1 of the two lobes' masses, here the mean over cells of
+about 3, 6 and 12 degrees (SCALES), each incidence weighted by its share of a sphere's
+pixels. The fit blends
 precomputed cap masses on a grid of (bend, size, ramp); ``exact_distance`` re-samples the
 fitted caps themselves, which the table reports beside the fit's own figure.
 """
@@ -41,7 +43,11 @@ CAPS = calibration.CAP_COUNT
 SIZES = tuple(np.round(np.concatenate([np.geomspace(calibration.CAP_MIN_SIZE, 0.1, 12),
                                         np.linspace(0.12, 1.0, 19)]), 5))  # fmt: skip
 RAMPS = (0.0, 0.5, 1.0)
-FRACTIONS = np.array(lobe_fit.BEND_FRACTIONS)
+# Bend fractions alpha / theta of the grid: steps of 0.0125 up to 0.1 (a sharp cap's bend,
+# where a step of 0.05 moved its centre 6 degrees at 60 degrees and the blend of two grid
+# caps was a double lobe), then 0.025 up to 0.2 and lobe_fit's 0.05 up to 0.5.
+FRACTIONS = np.round(np.concatenate([np.arange(0.0, 0.1, 0.0125), np.arange(0.1, 0.2, 0.025),
+                                     np.arange(0.2, 0.5001, 0.05)]), 4)  # fmt: skip
 SCALES = (1, 2, 4)  # cells summed per side: about 3, 6 and 12 degrees
 INCIDENCES = lobe_fit.INCIDENCES
 # Per cap: (SIZE, SIZE_SLOPE, BEND, BEND_SLOPE, RAMP); before them DIFFUSE_MIX, DIFFUSE_SLOPE
@@ -321,7 +327,9 @@ def chain(entries: list[dict], lobes: CapLobes, log) -> list[dict]:
     Nelder-Mead on its distance plus the distance half way to the knot below (where the
     table interpolates the two), its caps kept in the order of the knot below; from two
     starts, the knot below's columns and its own fit matched to them, the lower kept."""
-    out = [entries[0]]
+    first = {k: entries[0][k] for k in ("s", *calibration.CAP_COLUMNS)}
+    out = [{**first, "lobe_distance_fit": lobes.distance(first["s"], first),
+            "lobe_distance_per_incidence": lobes.per_incidence(first["s"], first).tolist()}]  # fmt: skip
     for entry in entries[1:]:
         below, s = out[-1], entry["s"]
         middle = round(0.5 * (below["s"] + s), 6)
@@ -382,7 +390,7 @@ def fit(knots, log, processes: int = 2, start: list[dict] | None = None, **lobe_
 def main(argv=None) -> int:
     """Print (and with --write store) the lobe distance per s and incidence of the single-lobe
     proxy, the bent GGX proxy (EEVEE's) and the cap proxy (Cycles'), every lobe sampled at
-    its own parameters."""
+    its own parameters, at the s of every sphere bench/proxy_accuracy.py renders."""
     import argparse
     import json
     import platform
@@ -395,8 +403,12 @@ def main(argv=None) -> int:
     start = time.perf_counter()
     incidences = lobe_distance.INCIDENCES
     rows = []
-    print(f"lobe distance (6 and 12 degree cells) at incidences {incidences}")
-    for s in (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95):
+    print(f"lobe distance (cells of about 3, 6 and 12 degrees) at incidences {incidences}")
+    from bench import proxy_accuracy  # imports bpy
+    from bench.scenes import standard_scene
+
+    spheres = {s for s, _ in standard_scene.MATERIALS.values() if 0.0 < s < 1.0}
+    for s in sorted(spheres | set(proxy_accuracy.UNSEEN_SMOOTHNESS)):  # the rendered spheres
         p = {name: calibration.CAP_TABLE.value(name, s) for name in calibration.CAP_COLUMNS}
         row = {"s": s}
         for proxy in ("single lobe", "ggx", "caps"):
