@@ -605,18 +605,26 @@ def caps(args, start: float, log) -> int:
         with open(args.caps_start) as f:
             start_entries = json.load(f)["knots"]
     table = cap_fit.fit(args.knots, log, start=start_entries)
-    elapsed = time.perf_counter() - start
-    print(f"{elapsed / 60:.1f} min on {platform.machine()}, {os.cpu_count()} cores")
     if args.write:
         write_cap_table(table)
-    path = args.json or (CAP_RESULTS_PATH if args.write else None)
+    return store_lobe_fit(args, table, start, "caps in lobe space (bench/cap_fit.py)", cap_fit,
+                          CAP_RESULTS_PATH, [CAP_TABLE_PATH, OSL_PATH])  # fmt: skip
+
+
+def store_lobe_fit(args, table, start: float, method: str, fitter, results_path: str,
+                   written: list[str]) -> int:  # fmt: skip
+    """Print the time of a lobe-space fit and store its knots as json (--json, or with
+    --write ``results_path``), naming every file written."""
+    elapsed = time.perf_counter() - start
+    machine = f"{platform.machine()}, {os.cpu_count()} cores"
+    print(f"{elapsed / 60:.1f} min on {machine}")
+    path = args.json or (results_path if args.write else None)
     if path:
         with open(path, "w") as f:
-            json.dump({"method": "caps in lobe space (bench/cap_fit.py)", "minutes": elapsed / 60,
-                       "scales_cells": cap_fit.SCALES, "incidences": cap_fit.INCIDENCES,
-                       "machine": f"{platform.machine()}, {os.cpu_count()} cores",
-                       "knots": table}, f, indent=1)  # fmt: skip
-        print(f"wrote {', '.join(([CAP_TABLE_PATH, OSL_PATH] if args.write else []) + [path])}")
+            json.dump({"method": method, "minutes": elapsed / 60, "scales_cells": fitter.SCALES,
+                       "incidences": fitter.INCIDENCES, "machine": machine, "knots": table},
+                      f, indent=1)  # fmt: skip
+        print(f"wrote {', '.join((written if args.write else []) + [path])}")
     return 0
 
 
@@ -661,20 +669,11 @@ def lobe_space(args, start: float, log) -> int:
     distance at each knot; README's accuracy table holds its rendered verification
     (bench/proxy_accuracy.py)."""
     table = lobe_fit.fit(args.knots, log)
-    elapsed = time.perf_counter() - start
-    print(f"{elapsed / 60:.1f} min on {platform.machine()}, {os.cpu_count()} cores")
     if args.write:
         write_table(table, "lobe_distance_fit", "the lobe distance of bench/lobe_fit.py the fit "
                     "reached there (bench/calibrate.py --lobe-space)")  # fmt: skip
-    path = args.json or (LOBE_RESULTS_PATH if args.write else None)
-    if path:
-        with open(path, "w") as f:
-            json.dump({"method": "lobe space (bench/lobe_fit.py)", "minutes": elapsed / 60,
-                       "scales_cells": lobe_fit.SCALES, "incidences": lobe_fit.INCIDENCES,
-                       "machine": f"{platform.machine()}, {os.cpu_count()} cores",
-                       "knots": table}, f, indent=1)  # fmt: skip
-        print(f"wrote {', '.join(([TABLE_PATH] if args.write else []) + [path])}")
-    return 0
+    return store_lobe_fit(args, table, start, "lobe space (bench/lobe_fit.py)", lobe_fit,
+                          LOBE_RESULTS_PATH, [TABLE_PATH])  # fmt: skip
 
 
 def main(argv=None) -> int:

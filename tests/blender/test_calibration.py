@@ -26,32 +26,49 @@ MATH = {
 }
 
 
-def evaluate(socket, s: float, mu: float) -> float:
-    """The value of a float socket of the proxy tree at smoothness s and N . Incoming = mu
-    (Value, Map Range, Math and Clamp nodes; the group's Smoothness input is s)."""
-    if not socket.is_linked:
-        return socket.default_value
-    node = socket.links[0].from_node
-    if node.bl_idname == "NodeGroupInput":
-        return s
-    if node.bl_idname == "ShaderNodeVectorMath" and node.operation == "DOT_PRODUCT":
-        assert node.inputs[1].links[0].from_socket.name == "Incoming"
-        return mu
-    if node.bl_idname == "ShaderNodeValue":
-        return node.outputs[0].default_value
-    if node.bl_idname == "ShaderNodeClamp":
-        return min(max(evaluate(node.inputs["Value"], s, mu), 0.0), 1.0)
-    if node.bl_idname == "ShaderNodeMath" and node.operation in MATH:
-        a, b, c = (evaluate(node.inputs[i], s, mu) for i in range(3))
-        value = MATH[node.operation](a, b, c)
-        return min(max(value, 0.0), 1.0) if node.use_clamp else value
-    if node.bl_idname == "ShaderNodeMapRange":
-        assert node.clamp and node.data_type == "FLOAT" and node.interpolation_type == "LINEAR"
-        x = evaluate(node.inputs["Value"], s, mu)
-        a, b = node.inputs["From Min"].default_value, node.inputs["From Max"].default_value
-        lo, hi = node.inputs["To Min"].default_value, node.inputs["To Max"].default_value
-        return lo + (hi - lo) * min(max((x - a) / (b - a), 0.0), 1.0)
-    raise AssertionError(f"unexpected node {node.bl_idname} in the proxy's table")
+class TreeValues:
+    """The values of the float sockets of a proxy tree at smoothness s and N . Incoming = mu
+    (Value, Map Range, Math and Clamp nodes; the group's Smoothness input is s). Links are
+    looked up in one map (a socket's ``links`` scans the whole tree) and each node output
+    is computed once per (s, mu): the cap sizes and gains share their table columns."""
+
+    def __init__(self, tree):
+        self.links = {(link.to_node.name, link.to_socket.identifier): link for link in tree.links}
+        self.at(0.0, 1.0)
+
+    def at(self, s: float, mu: float) -> "TreeValues":
+        self.s, self.mu, self.memo = s, mu, {}
+        return self
+
+    def __call__(self, socket) -> float:
+        if not socket.is_linked:
+            return socket.default_value
+        link = self.links[(socket.node.name, socket.identifier)]
+        key = (link.from_node.name, link.from_socket.identifier)
+        if key not in self.memo:
+            self.memo[key] = self._output(link.from_node)
+        return self.memo[key]
+
+    def _output(self, node) -> float:
+        if node.bl_idname == "NodeGroupInput":
+            return self.s
+        if node.bl_idname == "ShaderNodeVectorMath" and node.operation == "DOT_PRODUCT":
+            assert node.inputs[1].links[0].from_socket.name == "Incoming"
+            return self.mu
+        if node.bl_idname == "ShaderNodeValue":
+            return node.outputs[0].default_value
+        if node.bl_idname == "ShaderNodeClamp":
+            return min(max(self(node.inputs["Value"]), 0.0), 1.0)
+        if node.bl_idname == "ShaderNodeMath" and node.operation in MATH:
+            value = MATH[node.operation](*(self(node.inputs[i]) for i in range(3)))
+            return min(max(value, 0.0), 1.0) if node.use_clamp else value
+        if node.bl_idname == "ShaderNodeMapRange":
+            assert node.clamp and node.data_type == "FLOAT" and node.interpolation_type == "LINEAR"
+            x = self(node.inputs["Value"])
+            a, b = node.inputs["From Min"].default_value, node.inputs["From Max"].default_value
+            lo, hi = node.inputs["To Min"].default_value, node.inputs["To Max"].default_value
+            return lo + (hi - lo) * min(max((x - a) / (b - a), 0.0), 1.0)
+        raise AssertionError(f"unexpected node {node.bl_idname} in the proxy's table")
 
 
 def bend_of(glossy):
@@ -171,18 +188,20 @@ def test_node_group_implements_the_table(fresh, extension):
     assert outer.inputs[2].links[0].from_node.bl_idname == "ShaderNodeBsdfDiffuse"
     assert inner.bl_idname == "ShaderNodeMixShader"
     assert [inner.inputs[i].links[0].from_node for i in (1, 2)] == glossy
+    values = TreeValues(tree)
     for s in np.linspace(0.0, 1.0, 41):
         for mu in (0.0, 0.25, 0.7, 1.0):
+            value = values.at(s, mu)
             (wd, _, _), (w1, _, r1), (w2, _, r2) = cal.proxy_terms(s, mu)
-            assert evaluate(glossy[0].inputs["Roughness"], s, mu) == pytest.approx(r1, abs=1e-6)
-            assert evaluate(glossy[1].inputs["Roughness"], s, mu) == pytest.approx(r2, abs=1e-6)
-            assert evaluate(outer.inputs["Fac"], s, mu) == pytest.approx(wd, abs=1e-6)
+            assert value(glossy[0].inputs["Roughness"]) == pytest.approx(r1, abs=1e-6)
+            assert value(glossy[1].inputs["Roughness"]) == pytest.approx(r2, abs=1e-6)
+            assert value(outer.inputs["Fac"]) == pytest.approx(wd, abs=1e-6)
             for lobe, node in enumerate(glossy, start=1):
-                k = evaluate(bend_of(node), s, mu)
+                k = value(bend_of(node))
                 assert k == pytest.approx(cal.TABLE.bend(s, mu, lobe), abs=1e-6)
             share = w2 / (w1 + w2) if w1 + w2 > 0 else None
             if share is not None:
-                assert evaluate(inner.inputs["Fac"], s, mu) == pytest.approx(share, abs=1e-6)
+                assert value(inner.inputs["Fac"]) == pytest.approx(share, abs=1e-6)
 
 
 def test_node_group_cap_half_implements_the_cap_table(fresh, extension):
@@ -190,7 +209,8 @@ def test_node_group_cap_half_implements_the_cap_table(fresh, extension):
 
     cal = calibration(extension)
     mat = bpy_scene.material("m", "fast_lerp", (0.8, 0.8, 0.8), 0.5)
-    caps_half, _ = halves(bpy_scene.shader_node(mat).node_tree)
+    tree = bpy_scene.shader_node(mat).node_tree
+    caps_half, _ = halves(tree)
     lobes = summed(caps_half)
     kinds = [n.bl_idname for n in lobes]
     assert kinds == ["ShaderNodeBsdfDiffuse", "ShaderNodeBsdfAnisotropic"] + [
@@ -198,19 +218,21 @@ def test_node_group_cap_half_implements_the_cap_table(fresh, extension):
     diffuse, mirror, caps = lobes[0], lobes[1], lobes[2:]
     assert mirror.distribution == "GGX" and mirror.inputs["Roughness"].default_value == 0.0
     assert all(c.component == "GLOSSY" for c in caps)
+    values = TreeValues(tree)
     for s in np.linspace(0.0, 1.0, 41):
         for mu in (0.0, 0.25, 0.7, 1.0):
+            value = values.at(s, mu)
             terms = cal.CAP_TABLE.terms(s, mu)
-            assert evaluate(colour_weight(diffuse), s, mu) == pytest.approx(terms[0][0], abs=1e-6)
-            assert evaluate(colour_weight(mirror), s, mu) == pytest.approx(terms[1][0], abs=1e-6)
+            assert value(colour_weight(diffuse)) == pytest.approx(terms[0][0], abs=1e-6)
+            assert value(colour_weight(mirror)) == pytest.approx(terms[1][0], abs=1e-6)
             for node, (weight, _, (size, ramp, bend)) in zip(caps, terms[2:], strict=True):
-                assert evaluate(colour_weight(node), s, mu) == pytest.approx(weight, rel=1e-5,
+                assert value(colour_weight(node)) == pytest.approx(weight, rel=1e-5,
                                                                              abs=1e-6)  # fmt: skip
-                assert evaluate(node.inputs["Size"], s, mu) == pytest.approx(
+                assert value(node.inputs["Size"]) == pytest.approx(
                     size * (1.0 - ramp), abs=1e-6)  # fmt: skip
-                assert evaluate(node.inputs["Smooth"], s, mu) == pytest.approx(size * ramp,
+                assert value(node.inputs["Smooth"]) == pytest.approx(size * ramp,
                                                                                abs=1e-6)  # fmt: skip
-                assert evaluate(bend_of(node), s, mu) == pytest.approx(bend, abs=1e-6)
+                assert value(bend_of(node)) == pytest.approx(bend, abs=1e-6)
 
 
 def test_osl_shader_carries_the_same_table(extension):
