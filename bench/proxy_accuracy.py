@@ -16,7 +16,8 @@ render repeats exactly) and against Cycles' render of the same proxy, EEVEE's ow
     HOME=$(mktemp -d) .venv/bin/python -m bench.proxy_accuracy [--size 32] [--samples 2048]
         [--cycles-samples 1024] [--eevee-samples 16] [--only standard] [--write]
 
---write stores bench/results/proxy_accuracy.json.
+--write stores bench/results/proxy_accuracy.json, each row with its run's settings (with --only,
+beside the other groups' rows of earlier runs).
 """
 
 from __future__ import annotations
@@ -168,11 +169,12 @@ def main(argv=None) -> int:
     machine = f"{platform.machine()}, {os.cpu_count()} cores"
     print(f"\n{elapsed / 60:.1f} min on {machine}, Blender {bpy.app.version_string}")
     if args.write:
-        result = {"size": args.size, "fast_lerp_samples": args.samples,
-                  "cycles_samples": args.cycles_samples, "eevee_samples": args.eevee_samples,
-                  "bounces": BOUNCES,
-                  "table": calibration.VERSION, "machine": machine, "minutes": elapsed / 60,
-                  "rows": rows}  # fmt: skip
+        run = {"size": args.size, "fast_lerp_samples": args.samples,
+               "cycles_samples": args.cycles_samples, "eevee_samples": args.eevee_samples,
+               "bounces": BOUNCES, "table": calibration.VERSION, "machine": machine,
+               "minutes": elapsed / 60}  # fmt: skip
+        rows = [{**r, "run": run} for r in rows]  # --only keeps other runs' rows beside these
+        result = {**run, "rows": rows}
         if args.only and os.path.exists(RESULTS_PATH):
             with open(RESULTS_PATH) as f:
                 group = {"standard": "standard", "unseen": "unseen", "setups": "set-up"}[args.only]

@@ -52,9 +52,9 @@ def test_cap_proxy_beats_the_single_lobe_and_the_bent_ggx_proxy_on_an_unseen_sma
             single_lobe.use_in_material(mat)
     single = cycles_image()
     # The mid-range spheres, where the single lobe missed most (the 30% at s = 0.35-0.6).
-    # Measured here with the unbent lobe-space table: 29.6% -> 25.4% (seeds 5 and 6 alike, noise
-    # floor 4.9%); bench/proxy_accuracy.py at 96 pixels with the bent-normal table: 33.5% ->
-    # 13.8% and 36.4% -> 19.9% (the unbent table: 25.8%, 31.0%).
+    # Measured here (seeds 3 and 5): caps 6.6%, bent GGX 12.9%, single lobe 28.9%;
+    # bench/proxy_accuracy.py at 96 pixels: 6.7% / 13.9% / 33.5% (s = 0.35) and 8.2% / 19.9% /
+    # 36.1% (s = 0.6), noise floors 2.9% and 5.4%.
     weight = masks[0.35] + masks[0.6]
     error_calibrated = stats.relative_error(fast_lerp, calibrated, weight)
     error_single = stats.relative_error(fast_lerp, single, weight)
