@@ -87,43 +87,62 @@ def _unit(x: float) -> float:
     return min(max(x, 0.0), 1.0)
 
 
-class ProxyTable:
-    """The knots and the COLUMNS of a proxy; evaluates its lobes at (s, mu)."""
+class _Table:
+    """Knots and the columns ``COLUMNS`` of a proxy (the bounded ones in [0, 1], ``SLOPES``
+    in [-1, 1]), piecewise linear in s."""
+
+    COLUMNS: dict = {}
+    SLOPES: tuple = ()
+    KIND = "proxy"
 
     def __init__(self, knots, columns: dict):
-        missing = set(COLUMNS) - set(columns)
+        missing = set(self.COLUMNS) - set(columns)
         if missing:
-            raise ValueError(f"a proxy table needs the columns {sorted(missing)}")
+            raise ValueError(f"a {self.KIND} table needs the columns {sorted(missing)}")
         self.knots = tuple(float(k) for k in knots)
-        self.columns = {name: tuple(float(v) for v in columns[name]) for name in COLUMNS}
-        check_table(self.knots, *self.columns.values(), bounded=[n not in SLOPES for n in COLUMNS])
+        self.columns = {name: tuple(float(v) for v in columns[name]) for name in self.COLUMNS}
+        check_table(self.knots, *self.columns.values(),
+                    bounded=[n not in self.SLOPES for n in self.COLUMNS])  # fmt: skip
+        self._check()
         text = repr((self.knots, tuple(self.columns.values())))
         # Names the table: a node tree built from another table gets another name (nodes.py).
         self.version = hashlib.sha1(text.encode()).hexdigest()[:8]
 
+    def _check(self) -> None:
+        """ValueError where the columns break a rule of this kind of table."""
+
     @classmethod
-    def from_module(cls, module) -> ProxyTable:
-        return cls(module.SMOOTHNESS, {name: getattr(module, name) for name in COLUMNS})
+    def from_module(cls, module):
+        return cls(module.SMOOTHNESS, {name: getattr(module, name) for name in cls.COLUMNS})
 
     def value(self, name: str, s: float) -> float:
         """Column ``name`` at smoothness s."""
         return piecewise_linear(self.knots, self.columns[name], s)
 
+    def line(self, name: str, slope: str, s: float, mu: float) -> float:
+        """clamp(name(s) + slope(s) (1 - mu))."""
+        x = 1.0 - _unit(mu)
+        return _unit(self.value(name, s) + self.value(slope, s) * x)
+
+
+class ProxyTable(_Table):
+    """The knots and the COLUMNS of the GGX proxy; evaluates its lobes at (s, mu)."""
+
+    COLUMNS = COLUMNS
+    SLOPES = SLOPES
+
     def diffuse_weight(self, s: float, mu: float) -> float:
         """m(s, mu), the Diffuse BSDF's weight."""
-        x = 1.0 - _unit(mu)
-        return _unit(self.value("DIFFUSE_MIX", s) + self.value("DIFFUSE_SLOPE", s) * x)
+        return self.line("DIFFUSE_MIX", "DIFFUSE_SLOPE", s, mu)
 
     def second_share(self, s: float, mu: float) -> float:
         """g(s, mu), the second glossy lobe's share of the glossy weight."""
-        x = 1.0 - _unit(mu)
-        return _unit(self.value("GLOSSY_2", s) + self.value("GLOSSY_2_SLOPE", s) * x)
+        return self.line("GLOSSY_2", "GLOSSY_2_SLOPE", s, mu)
 
     def bend(self, s: float, mu: float, lobe: int = 1) -> float:
         """k of glossy lobe 1 or 2 at (s, mu): its normal is normalize(N + k Incoming)."""
-        x = 1.0 - _unit(mu)
         prefix = "BEND" if lobe == 1 else "BEND_2"
-        return _unit(self.value(prefix, s) + self.value(f"{prefix}_SLOPE", s) * x)
+        return self.line(prefix, f"{prefix}_SLOPE", s, mu)
 
     def terms(self, s: float, mu: float):
         """[(weight, 'diffuse' | 'ggx', roughness)]: the proxy's lobes at (s, mu)."""
@@ -176,35 +195,18 @@ def cap_gain(size: float, ramp: float) -> float:
     return num / den
 
 
-class CapTable:
+class CapTable(_Table):
     """The knots and CAP_COLUMNS of the Cycles proxy; evaluates its lobes at (s, mu)."""
 
-    def __init__(self, knots, columns: dict):
-        missing = set(CAP_COLUMNS) - set(columns)
-        if missing:
-            raise ValueError(f"a cap proxy table needs the columns {sorted(missing)}")
-        self.knots = tuple(float(k) for k in knots)
-        self.columns = {name: tuple(float(v) for v in columns[name]) for name in CAP_COLUMNS}
-        check_table(self.knots, *self.columns.values(),
-                    bounded=[n not in CAP_SLOPES for n in CAP_COLUMNS])  # fmt: skip
+    COLUMNS = CAP_COLUMNS
+    SLOPES = CAP_SLOPES
+    KIND = "cap proxy"
+
+    def _check(self) -> None:
         for j, s in enumerate(self.knots):
             total = sum(self.columns[f"CAP_{i}_SHARE"][j] for i in range(1, CAP_COUNT + 1))
             if abs(total - 1.0) > 1e-3:
                 raise ValueError(f"the cap shares at s = {s:g} sum to {total:.4f}, not 1")
-        text = repr((self.knots, tuple(self.columns.values())))
-        self.version = hashlib.sha1(text.encode()).hexdigest()[:8]
-
-    @classmethod
-    def from_module(cls, module) -> CapTable:
-        return cls(module.SMOOTHNESS, {name: getattr(module, name) for name in CAP_COLUMNS})
-
-    def value(self, name: str, s: float) -> float:
-        return piecewise_linear(self.knots, self.columns[name], s)
-
-    def line(self, name: str, slope: str, s: float, mu: float) -> float:
-        """clamp(name(s) + slope(s) (1 - mu))."""
-        x = 1.0 - _unit(mu)
-        return _unit(self.value(name, s) + self.value(slope, s) * x)
 
     def terms(self, s: float, mu: float):
         """[(weight, 'diffuse' | 'mirror' | 'cap', (size, ramp, bend) or None)] at (s, mu);

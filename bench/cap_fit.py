@@ -138,8 +138,7 @@ class CapLobes:
     def cap(self, size, bend, ramp: float) -> np.ndarray:
         """Features of one cap at every incidence: outer size and bend per incidence,
         blended linearly between the grid's bend fractions, sizes and ramps."""
-        alpha = lobe_fit.bend_alpha(np.clip(bend, 0.0, 1.0), self.theta)
-        fraction = np.where(self.theta > 0.0, alpha / np.maximum(self.theta, 1e-12), 0.0)
+        fraction = lobe_fit.bend_fraction(bend, self.theta)
         q, u = _cell(FRACTIONS, fraction)
         j, t = _cell(SIZES, size)
         g, v = _cell(RAMPS, np.full(len(INCIDENCES), ramp))
@@ -255,7 +254,7 @@ def cap_masses(p: dict, theta: float, count: int, rng) -> np.ndarray:
     for i in range(1, CAPS + 1):
         size = min(max(p[f"CAP_{i}_SIZE"] + p[f"CAP_{i}_SIZE_SLOPE"] * x, SIZES[0]), 1.0)
         k = float(calibration.clamp_line(p[f"CAP_{i}_BEND"], p[f"CAP_{i}_BEND_SLOPE"], x))
-        fraction = float(lobe_fit.bend_alpha(k, t)) / t if t > 0.0 else 0.0
+        fraction = float(lobe_fit.bend_fraction(k, t))
         dirs, w = cap_directions(theta, fraction, size, p[f"CAP_{i}_RAMP"], count, rng)
         out = out + p[f"CAP_{i}_SHARE"] * lobe_fit.masses(dirs, w)
     return out
@@ -272,7 +271,7 @@ def ggx_masses(table: calibration.ProxyTable, s: float, theta: float, count: int
         if weight <= 0.0:
             continue
         k = table.bend(s, mu, lobe)
-        fraction = float(lobe_fit.bend_alpha(k, t)) / t if t > 0.0 else 0.0
+        fraction = float(lobe_fit.bend_fraction(k, t))
         r = max(table.value(key, s), 0.02)
         out = out + weight * lobe_fit.bent_ggx_masses(theta, fraction, r, count, seed + lobe)
     return out

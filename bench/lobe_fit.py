@@ -84,6 +84,14 @@ def bend_alpha(k, theta):
     return np.arctan2(k * np.sin(theta), 1.0 + k * np.cos(theta))
 
 
+def bend_fraction(k, theta):
+    """alpha / theta of n' = normalize(n + k v) (bend_alpha; 0 at normal incidence), elementwise,
+    theta in radians: the grid coordinate of a bent lobe."""
+    theta = np.asarray(theta, dtype=float)
+    alpha = bend_alpha(np.clip(k, 0.0, 1.0), theta)
+    return np.where(theta > 0.0, alpha / np.maximum(theta, 1e-12), 0.0)
+
+
 def bent_ggx_masses(theta: float, fraction: float, roughness: float, count: int, seed: int):
     """Masses of the unit-albedo GGX lobe about n' tilted toward v by fraction * theta
     (degrees), as Cycles evaluates it: f cos about n', nothing below the geometric surface."""
@@ -147,8 +155,7 @@ class Lobes:
         j, t = self._cell(self.grid, r)
         if bend is None or not np.any(np.asarray(bend) > 0.0):
             return (1.0 - t) * self.ggx[:, j] + t * self.ggx[:, j + 1]
-        alpha = bend_alpha(np.clip(bend, 0.0, 1.0), self.theta)
-        fraction = np.where(self.theta > 0.0, alpha / np.maximum(self.theta, 1e-12), 0.0)
+        fraction = bend_fraction(bend, self.theta)
         out = np.empty((len(self.incidences), SIDE, SIDE))
         for i, fi in enumerate(fraction):
             q, u = self._cell(self.fractions, fi)
